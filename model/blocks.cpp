@@ -1,0 +1,109 @@
+#include "model/blocks.h"
+
+namespace tistsl::model {
+
+namespace nn = torch::nn;
+
+torch::Tensor basic_leaky_relu(const torch::Tensor& x) { return torch::leaky_relu(x, 0.01); }
+
+torch::Tensor instance_norm(const torch::Tensor& x) {
+  return torch::instance_norm(x, /*weight=*/{}, /*bias=*/{}, /*running_mean=*/{},
+                              /*running_var=*/{}, /*use_input_stats=*/true, /*momentum=*/0.1,
+                              /*eps=*/1e-5, /*cudnn_enabled=*/false);
+}
+
+BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : relu_(relu) {
+  if (spec.deconv) {
+    conv_t = register_module(
+        "conv", nn::ConvTranspose2d(nn::ConvTranspose2dOptions(spec.in, spec.out, spec.kernel)
+                                        .stride(spec.stride)
+                                        .padding(spec.padding)
+                                        .bias(false)));
+  } else {
+    conv = register_module("conv", nn::Conv2d(nn::Conv2dOptions(spec.in, spec.out, spec.kernel)
+                                                  .stride(spec.stride)
+                                                  .padding(spec.padding)
+                                                  .bias(false)));
+  }
+  if (norm == Norm::kBatch) bn = register_module("bn", nn::BatchNorm2d(spec.out));
+}
+
+torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
+  torch::Tensor y = conv ? conv->forward(x) : conv_t->forward(x);
+  y = bn ? bn->forward(y) : instance_norm(y);
+  return relu_ ? basic_leaky_relu(y) : y;
+}
+
+BasicConv3dImpl::BasicConv3dImpl(const ConvSpec& spec, bool use_bn, bool relu)
+    : use_bn_(use_bn), relu_(relu) {
+  if (spec.deconv) {
+    conv_t = register_module(
+        "conv", nn::ConvTranspose3d(nn::ConvTranspose3dOptions(spec.in, spec.out, spec.kernel)
+                                        .stride(spec.stride)
+                                        .padding(spec.padding)
+                                        .bias(false)));
+  } else {
+    conv = register_module("conv", nn::Conv3d(nn::Conv3dOptions(spec.in, spec.out, spec.kernel)
+                                                  .stride(spec.stride)
+                                                  .padding(spec.padding)
+                                                  .bias(false)));
+  }
+  bn = register_module("bn", nn::BatchNorm3d(spec.out));
+}
+
+torch::Tensor BasicConv3dImpl::forward(const torch::Tensor& x) {
+  torch::Tensor y = conv ? conv->forward(x) : conv_t->forward(x);
+  if (use_bn_) y = bn->forward(y);
+  return relu_ ? basic_leaky_relu(y) : y;
+}
+
+Conv2xImpl::Conv2xImpl(int64_t in, int64_t out, bool deconv, Norm norm) {
+  const int64_t kernel = deconv ? 4 : 3;
+  conv1 = register_module("conv1", BasicConv2d(ConvSpec{in, out, kernel, 2, 1, deconv}, norm));
+  conv2 = register_module("conv2", BasicConv2d(ConvSpec{2 * out, 2 * out, 3, 1, 1}, norm));
+}
+
+torch::Tensor Conv2xImpl::forward(const torch::Tensor& x, const torch::Tensor& skip) {
+  torch::Tensor y = conv1->forward(x);
+  if (y.sizes() != skip.sizes()) {
+    y = nn::functional::interpolate(y, nn::functional::InterpolateFuncOptions()
+                                           .size(std::vector<int64_t>{skip.size(-2), skip.size(-1)})
+                                           .mode(torch::kNearest));
+  }
+  return conv2->forward(torch::cat({y, skip}, 1));
+}
+
+FeatureAttImpl::FeatureAttImpl(int64_t volume_channels, int64_t feature_channels) {
+  const int64_t mid = feature_channels / 2;
+  feat_att = register_module(
+      "feat_att",
+      nn::Sequential(BasicConv2d(ConvSpec{feature_channels, mid, 1, 1, 0}, Norm::kBatch),
+                     nn::Conv2d(nn::Conv2dOptions(mid, volume_channels, 1))));
+}
+
+torch::Tensor FeatureAttImpl::forward(const torch::Tensor& volume, const torch::Tensor& features) {
+  const torch::Tensor gate = feat_att->forward(features).unsqueeze(2);  // [B,C,H,W] -> [B,C,1,H,W]
+  return torch::sigmoid(gate) * volume;
+}
+
+ResidualBlockImpl::ResidualBlockImpl(int64_t in, int64_t planes, int64_t stride) {
+  conv1 = register_module("conv1",
+                          nn::Conv2d(nn::Conv2dOptions(in, planes, 3).padding(1).stride(stride)));
+  conv2 = register_module("conv2", nn::Conv2d(nn::Conv2dOptions(planes, planes, 3).padding(1)));
+  norm1 = register_module("norm1", nn::BatchNorm2d(planes));
+  norm2 = register_module("norm2", nn::BatchNorm2d(planes));
+  if (stride != 1 || in != planes) {
+    downsample = register_module(
+        "downsample", nn::Sequential(nn::Conv2d(nn::Conv2dOptions(in, planes, 1).stride(stride)),
+                                     nn::BatchNorm2d(planes)));
+  }
+}
+
+torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
+  torch::Tensor y = torch::relu(norm1->forward(conv1->forward(x)));
+  y = torch::relu(norm2->forward(conv2->forward(y)));
+  const torch::Tensor shortcut = downsample ? downsample->forward(x) : x;
+  return torch::relu(shortcut + y);
+}
+
+}  // namespace tistsl::model

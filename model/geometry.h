@@ -1,0 +1,38 @@
+// The combined geometry encoding volume and its per-iteration lookup (official core/geometry.py).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+namespace tistsl::model {
+
+// Built once per frame from the 1/4 matching features and the geometry encoding volume (GEV);
+// each GRU iteration samples 2r+1 taps around the current disparity at every pyramid level, from
+// the GEV (along its disparity axis) and from the all-pairs correlation (along the right image's
+// x). Nothing is detached: gradients reach the GEV and the features through the lookups.
+// Not a module: it holds no parameters. Immutable after construction, so concurrent lookups are
+// safe.
+class CombinedGeoEncodingVolume {
+ public:
+  // match_left/right [B,C,H,W] (1/4), gev [B,8,D,H,W].
+  CombinedGeoEncodingVolume(const torch::Tensor& match_left, const torch::Tensor& match_right,
+                            const torch::Tensor& gev, int64_t radius, int64_t levels);
+
+  // disp [B,1,H,W] in 1/4 pixels -> [B, levels*(2r+1)*(8+1), H, W], channel layout per level:
+  // GEV taps (group-major, 8*(2r+1)), then correlation taps (2r+1).
+  torch::Tensor lookup(const torch::Tensor& disp) const;
+
+ private:
+  int64_t radius_;
+  int64_t batch_, height_, width_;
+  std::vector<torch::Tensor> gev_pyramid_;   // [B*H*W, 8, 1, D / 2^i]
+  std::vector<torch::Tensor> corr_pyramid_;  // [B*H*W, 1, 1, W / 2^i]
+  torch::Tensor coords_;                     // [B*H*W,1,1,1] left-pixel x
+};
+
+// Official `bilinear_sampler` along x on an H=1 image: x in pixels of the sampled axis,
+// align_corners, zero outside. img [N,C,1,W], x [N,1,K,1] -> [N,C,1,K]
+torch::Tensor sample_along_x(const torch::Tensor& img, const torch::Tensor& x);
+
+}  // namespace tistsl::model

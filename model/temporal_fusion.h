@@ -1,0 +1,41 @@
+// Temporal fusion of GRU hidden states across neighbouring frames (paper Eq. 4-5).
+#pragma once
+
+#include <torch/torch.h>
+
+namespace tistsl::model {
+
+// CBAM channel attention: spatial average and max pooling, a shared two-layer MLP (1x1 convs
+// with bias, reduction r), their sum, a sigmoid gate per channel. The MLP's last layer starts at
+// zero, so the gate starts at 0.5 everywhere.
+class ChannelAttentionImpl : public torch::nn::Module {
+ public:
+  ChannelAttentionImpl(int64_t channels, int64_t reduction);
+  torch::Tensor forward(const torch::Tensor& x);  // [B,C,H,W] -> [B,C,H,W]
+
+  torch::nn::Conv2d fc1{nullptr};
+  torch::nn::Conv2d fc2{nullptr};
+};
+TORCH_MODULE(ChannelAttention);
+
+// h_t <- conv_f(cam(cat(h_t, h_other))): `h_other` is the state the neighbouring frame fed into
+// its own GRU at the same iteration. conv_f is a 1x1 convolution from 2C to C, initialised to
+// 2 * identity on the h_t half and zero on the h_other half: with the 0.5 gate of a fresh `cam`,
+// a new fusion module returns h_t exactly, so a pretrained image model is unchanged.
+class TemporalFusionImpl : public torch::nn::Module {
+ public:
+  TemporalFusionImpl(int64_t channels, int64_t reduction);
+  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& h_other);
+
+  // Restores the identity initialisation described above.
+  void reset_to_identity();
+
+  ChannelAttention cam{nullptr};
+  torch::nn::Conv2d conv_f{nullptr};
+
+ private:
+  int64_t channels_;
+};
+TORCH_MODULE(TemporalFusion);
+
+}  // namespace tistsl::model

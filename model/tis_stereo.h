@@ -1,0 +1,133 @@
+// TisStereo: IGEV-Stereo with temporal fusion of the GRU states, in three modes (paper Sec. III-A).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <vector>
+
+#include "model/blocks.h"
+#include "model/context_encoder.h"
+#include "model/cost_volume.h"
+#include "model/feature.h"
+#include "model/geometry.h"
+#include "model/options.h"
+#include "model/temporal_fusion.h"
+#include "model/update.h"
+
+namespace tistsl::model {
+
+// IP: frames independent. FVP: each frame fuses the states of the previous one (causal).
+// BVP: each frame fuses the states of the next one; BVP(clip) == reverse(FVP(reverse(clip))).
+enum class Mode { kImage, kForward, kBackward };
+
+// Training outputs: the upsampled initial disparity and one prediction per iteration.
+// Inference outputs: only the last iteration, upsampled (the official test_mode).
+enum class Outputs { kInference, kTraining };
+
+// The hidden states that entered one frame's GRUs, after fusion, at every iteration:
+// hidden[iteration][level], level 0 = 1/4. The next frame (FVP) fuses them at the same iteration.
+struct TemporalState {
+  std::vector<std::vector<torch::Tensor>> hidden;
+  bool empty() const { return hidden.empty(); }
+};
+
+// Full-resolution disparities [N,1,H,W] in pixels of the input.
+struct Prediction {
+  torch::Tensor init_disparity;           // training outputs only
+  std::vector<torch::Tensor> iterations;  // training: one per iteration; inference: last only
+  const torch::Tensor& final() const { return iterations.back(); }
+};
+
+struct FramePrediction {
+  Prediction prediction;
+  TemporalState state;  // empty unless requested
+};
+
+// What a frame computes once, before the iterations.
+struct FrameEncoding {
+  torch::Tensor stem_2x;    // [N,32,H/2,W/2], guidance of the convex upsampler
+  torch::Tensor init_disp;  // [N,1,H/4,W/4], soft-argmin of the GEV, in 1/4 pixels
+  torch::Tensor spx_pred;   // [N,9,H,W] upsampling weights of init_disp (training outputs only)
+  std::vector<torch::Tensor> net;   // GRU hidden states, level 0 = 1/4
+  std::vector<GruContext> context;  // cz, cr, cq per level
+  std::shared_ptr<const CombinedGeoEncodingVolume> geo;
+};
+
+// Intermediate tensors for parity checks against the official code; filled when passed.
+struct Trace {
+  std::vector<torch::Tensor> features_left;  // {1/4 (with stem_4x, 96 ch), 1/8, 1/16, 1/32}
+  torch::Tensor match_left;                  // descriptor at 1/4
+  torch::Tensor attended_volume;             // GWC volume after corr_stem and feature attention
+  torch::Tensor geo_encoding_volume;
+  torch::Tensor init_disp;  // 1/4 pixels
+  ContextFeatures context;  // raw cnet outputs
+  torch::Tensor geo_iter0;  // the lookup of the first iteration
+};
+
+// Submodules carry the official attribute names, so official IGEV-Stereo weights load key for
+// key; the temporal fusion modules live under `fusion.<level>`. Inputs are RGB in 0..255,
+// [N,3,H,W] with H and W multiples of 32. Not thread-safe: one forward at a time per instance
+// (BatchNorm3d in training mode updates its statistics).
+class TisStereoImpl : public torch::nn::Module {
+ public:
+  explicit TisStereoImpl(TisOptions options = {});
+
+  // Image prediction (IP) of one stereo pair.
+  Prediction forward(const torch::Tensor& left, const torch::Tensor& right, int64_t iters = 12,
+                     Outputs outputs = Outputs::kInference);
+  // One frame of a stream: fuses `previous` (the neighbour frame's state; nullptr = none, as for
+  // the first frame in FVP) and returns this frame's state for the next one.
+  FramePrediction forward_frame(const torch::Tensor& left, const torch::Tensor& right,
+                                const TemporalState* previous, int64_t iters = 12,
+                                Outputs outputs = Outputs::kInference);
+  // A clip [T,N,3,H,W] in any mode; predictions in time order.
+  std::vector<Prediction> forward_clip(const torch::Tensor& left, const torch::Tensor& right,
+                                       Mode mode, int64_t iters = 12,
+                                       Outputs outputs = Outputs::kInference);
+
+  // The two halves of a frame, exposed for tests and for stages that reuse an encoding.
+  FrameEncoding encode(const torch::Tensor& left, const torch::Tensor& right, Outputs outputs,
+                       Trace* trace = nullptr);
+  FramePrediction refine(const FrameEncoding& encoding, const TemporalState* previous,
+                         bool record_state, int64_t iters, Outputs outputs, Trace* trace = nullptr);
+
+  // The official `freeze_bn`: BatchNorm2d modules to eval mode (BatchNorm3d keeps its mode).
+  // Call after train(); train() alone does not do it.
+  void freeze_batchnorm2d();
+  // Restores every fusion module to its identity initialisation.
+  void reset_fusion_to_identity();
+  int64_t igev_parameter_count() const;    // 12,598,114 for the official options
+  int64_t fusion_parameter_count() const;  // the temporal fusion modules
+  const TisOptions& options() const { return options_; }
+
+  ContextEncoder cnet{nullptr};
+  UpdateBlock update_block{nullptr};
+  torch::nn::ModuleList context_zqr_convs{nullptr};
+  Feature feature{nullptr};
+  torch::nn::Sequential stem_2{nullptr};
+  torch::nn::Sequential stem_4{nullptr};
+  torch::nn::Sequential spx{nullptr};
+  Conv2x spx_2{nullptr};
+  torch::nn::Sequential spx_4{nullptr};
+  Conv2x spx_2_gru{nullptr};
+  torch::nn::Sequential spx_gru{nullptr};
+  BasicConv2d conv{nullptr};
+  torch::nn::Conv2d desc{nullptr};
+  BasicConv3d corr_stem{nullptr};
+  FeatureAtt corr_feature_att{nullptr};
+  Hourglass cost_agg{nullptr};
+  torch::nn::Conv3d classifier{nullptr};
+  torch::nn::ModuleList fusion{nullptr};  // TemporalFusion per GRU level, 0 = 1/4
+
+ private:
+  torch::Tensor upsample_disp(const torch::Tensor& disp, const torch::Tensor& mask_features,
+                              const torch::Tensor& stem_2x);
+  void encode_context(const torch::Tensor& image, FrameEncoding& encoding, Trace* trace);
+  void fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other);
+
+  TisOptions options_;
+};
+TORCH_MODULE(TisStereo);
+
+}  // namespace tistsl::model

@@ -1,0 +1,101 @@
+#include "model/update.h"
+
+namespace tistsl::model {
+
+namespace nn = torch::nn;
+namespace F = torch::nn::functional;
+
+namespace {
+
+nn::Conv2d make_conv(int64_t in, int64_t out, int64_t kernel) {
+  return nn::Conv2d(nn::Conv2dOptions(in, out, kernel).padding(kernel / 2));
+}
+
+}  // namespace
+
+torch::Tensor pool2x(const torch::Tensor& x) {
+  return F::avg_pool2d(x, F::AvgPool2dFuncOptions(3).stride(2).padding(1));
+}
+
+torch::Tensor interp(const torch::Tensor& x, const torch::Tensor& dest) {
+  const torch::Tensor resized = F::interpolate(
+      x.to(torch::kFloat32), F::InterpolateFuncOptions()
+                                 .size(std::vector<int64_t>{dest.size(2), dest.size(3)})
+                                 .mode(torch::kBilinear)
+                                 .align_corners(true));
+  return resized.to(x.scalar_type());
+}
+
+ConvGRUImpl::ConvGRUImpl(int64_t hidden, int64_t input) {
+  convz = register_module("convz", make_conv(hidden + input, hidden, 3));
+  convr = register_module("convr", make_conv(hidden + input, hidden, 3));
+  convq = register_module("convq", make_conv(hidden + input, hidden, 3));
+}
+
+torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& context,
+                                   const std::vector<torch::Tensor>& inputs) {
+  const torch::Tensor x = torch::cat(inputs, 1);
+  const torch::Tensor hx = torch::cat({h, x}, 1);
+  const torch::Tensor z = torch::sigmoid(convz->forward(hx) + context[0]);
+  const torch::Tensor r = torch::sigmoid(convr->forward(hx) + context[1]);
+  const torch::Tensor q = torch::tanh(convq->forward(torch::cat({r * h, x}, 1)) + context[2]);
+  return (1 - z) * h + z * q;
+}
+
+MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
+  convc1 = register_module("convc1", make_conv(geo_channels, 64, 1));
+  convc2 = register_module("convc2", make_conv(64, 64, 3));
+  convd1 = register_module("convd1", make_conv(1, 64, 7));
+  convd2 = register_module("convd2", make_conv(64, 64, 3));
+  conv = register_module("conv", make_conv(64 + 64, 128 - 1, 3));
+}
+
+torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& geo) {
+  const torch::Tensor cor = torch::relu(convc2->forward(torch::relu(convc1->forward(geo))));
+  const torch::Tensor dis = torch::relu(convd2->forward(torch::relu(convd1->forward(disp))));
+  const torch::Tensor out = torch::relu(conv->forward(torch::cat({cor, dis}, 1)));
+  return torch::cat({out, disp}, 1);
+}
+
+DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
+  conv1 = register_module("conv1", make_conv(input, hidden, 3));
+  conv2 = register_module("conv2", make_conv(hidden, 1, 3));
+}
+
+torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) {
+  return conv2->forward(torch::relu(conv1->forward(x)));
+}
+
+UpdateBlockImpl::UpdateBlockImpl(const std::vector<int64_t>& dims, int64_t levels,
+                                 int64_t geo_channels)
+    : levels_(levels) {
+  constexpr int64_t kMotionChannels = 128;
+  encoder = register_module("encoder", MotionEncoder(geo_channels));
+  gru04 = register_module("gru04", ConvGRU(dims[2], kMotionChannels + dims[1] * (levels > 1)));
+  gru08 = register_module("gru08", ConvGRU(dims[1], dims[0] * (levels == 3) + dims[2]));
+  gru16 = register_module("gru16", ConvGRU(dims[0], dims[1]));
+  disp_head = register_module("disp_head", DispHead(dims[2], 256));
+  mask_feat_4 =
+      register_module("mask_feat_4", nn::Sequential(make_conv(dims[2], 32, 3), nn::ReLU()));
+}
+
+UpdateOutput UpdateBlockImpl::forward(std::vector<torch::Tensor>& net,
+                                      const std::vector<GruContext>& context,
+                                      const torch::Tensor& geo, const torch::Tensor& disp) {
+  // Order matters: each level reads the already-updated coarser state and the previous finer one.
+  if (levels_ == 3) net[2] = gru16->forward(net[2], context[2], {pool2x(net[1])});
+  if (levels_ == 3) {
+    net[1] = gru08->forward(net[1], context[1], {pool2x(net[0]), interp(net[2], net[1])});
+  } else if (levels_ == 2) {
+    net[1] = gru08->forward(net[1], context[1], {pool2x(net[0])});
+  }
+  const torch::Tensor motion = encoder->forward(disp, geo);
+  if (levels_ > 1) {
+    net[0] = gru04->forward(net[0], context[0], {motion, interp(net[1], net[0])});
+  } else {
+    net[0] = gru04->forward(net[0], context[0], {motion});
+  }
+  return {mask_feat_4->forward(net[0]), disp_head->forward(net[0])};
+}
+
+}  // namespace tistsl::model

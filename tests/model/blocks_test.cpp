@@ -1,0 +1,135 @@
+// Building blocks against hand-computed values, options validation and the parameter count.
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+#include "model/cost_volume.h"
+#include "model/geometry.h"
+#include "model/temporal_fusion.h"
+#include "model/tis_stereo.h"
+#include "model/update.h"
+#include "model/upsample.h"
+
+namespace tistsl::model {
+namespace {
+
+TEST(GwcVolume, MeansProductsWithinGroupsAndZeroesBeyondTheLeftEdge) {
+  // Two channels, one group, a row of three pixels: left = {1,2,3} x {1,1,1}, right = {4,5,6} x
+  // {2,2,2}.
+  const torch::Tensor left = torch::tensor({1.f, 2.f, 3.f, 1.f, 1.f, 1.f}).view({1, 2, 1, 3});
+  const torch::Tensor right = torch::tensor({4.f, 5.f, 6.f, 2.f, 2.f, 2.f}).view({1, 2, 1, 3});
+  const torch::Tensor volume = build_gwc_volume(left, right, 2, 1);
+  ASSERT_EQ(volume.sizes(), (std::vector<int64_t>{1, 1, 2, 1, 3}));
+  // d = 0: ((1*4 + 1*2) / 2, (2*5 + 2) / 2, (3*6 + 2) / 2)
+  EXPECT_TRUE(torch::allclose(volume[0][0][0][0], torch::tensor({3.f, 6.f, 10.f})));
+  // d = 1: x = 0 has no match; x = 1: (2*4 + 2) / 2; x = 2: (3*5 + 2) / 2
+  EXPECT_TRUE(torch::allclose(volume[0][0][1][0], torch::tensor({0.f, 5.f, 8.5f})));
+}
+
+TEST(DisparityRegression, ReturnsTheExpectedBin) {
+  torch::Tensor probability = torch::zeros({1, 4, 1, 2});
+  probability[0][3][0][0] = 1;
+  probability[0][1][0][1] = 0.5;
+  probability[0][2][0][1] = 0.5;
+  EXPECT_TRUE(
+      torch::allclose(disparity_regression(probability).flatten(), torch::tensor({3.f, 1.5f})));
+}
+
+TEST(ContextUpsample, ConvexWeightsOverAZeroPaddedNeighbourhood) {
+  const torch::Tensor disp = torch::full({1, 1, 1, 1}, 9.0f);
+  // Uniform weights: only the centre tap is inside the 1x1 image, the rest reads zero padding.
+  const torch::Tensor uniform = torch::full({1, 9, 4, 4}, 1.0f / 9);
+  EXPECT_TRUE(torch::allclose(context_upsample(disp, uniform), torch::ones({1, 1, 4, 4})));
+  // A one-hot centre weight replicates each parent pixel (nearest x4).
+  const torch::Tensor grid = torch::arange(4, torch::kFloat32).view({1, 1, 2, 2});
+  torch::Tensor centre = torch::zeros({1, 9, 8, 8});
+  centre.select(1, 4).fill_(1);
+  const torch::Tensor up = context_upsample(grid, centre);
+  EXPECT_EQ(up[0][0][0][3].item<float>(), 0.f);
+  EXPECT_EQ(up[0][0][7][4].item<float>(), 3.f);
+  // Weight on tap 5 (ky=1, kx=2) reads the right neighbour.
+  torch::Tensor right = torch::zeros({1, 9, 8, 8});
+  right.select(1, 5).fill_(1);
+  EXPECT_EQ(context_upsample(grid, right)[0][0][0][0].item<float>(), 1.f);
+}
+
+TEST(SampleAlongX, InterpolatesLinearlyAndReadsZeroOutside) {
+  const torch::Tensor row = torch::tensor({10.f, 20.f, 30.f}).view({1, 1, 1, 3});
+  const torch::Tensor x = torch::tensor({0.f, 0.5f, 2.f, 3.f, -1.f}).view({1, 1, 5, 1});
+  EXPECT_TRUE(torch::allclose(sample_along_x(row, x).flatten(),
+                              torch::tensor({10.f, 15.f, 30.f, 0.f, 0.f})));
+}
+
+TEST(Pool2x, CountsZeroPaddingInBorderAverages) {
+  const torch::Tensor pooled = pool2x(torch::ones({1, 1, 2, 2}));
+  EXPECT_NEAR(pooled.item<float>(), 4.0 / 9.0, 1e-6);
+}
+
+TEST(TemporalFusion, IdentityAtInitialisation) {
+  TemporalFusion fusion(8, 4);
+  const torch::Tensor h = torch::randn({2, 8, 5, 7});
+  const torch::Tensor other = torch::randn({2, 8, 5, 7});
+  EXPECT_TRUE(torch::equal(fusion->forward(h, other), h));
+}
+
+TEST(TemporalFusion, ChannelAttentionGateFollowsPooledStatistics) {
+  ChannelAttention attention(4, 2);
+  const torch::Tensor x = torch::randn({1, 4, 3, 3});
+  EXPECT_TRUE(torch::allclose(attention->forward(x), x * 0.5));
+  {
+    torch::NoGradGuard no_grad;
+    attention->fc2->bias.fill_(1.0);  // gate = sigmoid(1 + 1) for every channel
+  }
+  EXPECT_TRUE(torch::allclose(attention->forward(x), x * (1.0 / (1.0 + std::exp(-2.0)))));
+}
+
+TEST(TisStereo, OfficialParameterCount) {
+  TisStereo network(TisOptions::official());
+  EXPECT_EQ(network->igev_parameter_count(), 12598114);
+  EXPECT_GT(network->fusion_parameter_count(), 0);
+  std::cout << "IGEV-Stereo parameters: " << network->igev_parameter_count()
+            << ", temporal fusion parameters: " << network->fusion_parameter_count() << "\n";
+  RecordProperty("igev_parameters", std::to_string(network->igev_parameter_count()));
+  RecordProperty("fusion_parameters", std::to_string(network->fusion_parameter_count()));
+}
+
+TEST(TisStereo, FreezeBatchNormLeavesOnly3dInTraining) {
+  TisStereo network(TisOptions::small());
+  network->train();
+  network->freeze_batchnorm2d();
+  int frozen = 0, training3d = 0;
+  for (const auto& module : network->modules(false)) {
+    if (auto* bn = module->as<torch::nn::BatchNorm2d>()) frozen += bn->is_training() ? 0 : 1;
+    if (auto* bn = module->as<torch::nn::BatchNorm3d>()) training3d += bn->is_training() ? 1 : 0;
+  }
+  EXPECT_EQ(frozen, 89);  // MobileNet, cnet, FeatureAtt, spx_2_gru (blueprint section 2.4)
+  EXPECT_EQ(training3d, 16);
+}
+
+TEST(TisOptions, RejectsImpossibleArchitectures) {
+  TisOptions options;
+  options.n_gru_layers = 4;
+  EXPECT_THROW(options.validate(), std::invalid_argument);
+  options = {};
+  options.max_disp = 100;
+  EXPECT_THROW(options.validate(), std::invalid_argument);
+  options = {};
+  options.hidden_dims = {128, 128};
+  EXPECT_THROW(options.validate(), std::invalid_argument);
+  EXPECT_THROW(TisOptions::preset("huge"), std::invalid_argument);
+  EXPECT_NO_THROW(TisOptions::preset("small").validate());
+}
+
+TEST(TisOptions, FewerGruLevelsStillRun) {
+  TisOptions options = TisOptions::small();
+  options.n_gru_layers = 2;
+  TisStereo network(options);
+  network->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor image = torch::rand({1, 3, 64, 64}) * 255;
+  EXPECT_EQ(network->forward(image, image, 2).final().sizes(),
+            (std::vector<int64_t>{1, 1, 64, 64}));
+}
+
+}  // namespace
+}  // namespace tistsl::model

@@ -1,0 +1,27 @@
+// Where tests find the repository and the workplace's shared fixtures.
+#pragma once
+
+#include <optional>
+#include <string>
+
+namespace tistsl::testing {
+
+// The repository root (compile-time constant).
+std::string source_dir();
+
+// The build directory, for scratch files.
+std::string binary_dir();
+
+// `../shared` next to the repository (or $TISTSL_SHARED_DIR), if it exists.
+std::optional<std::string> shared_dir();
+
+// A fresh, empty scratch directory under the build tree, unique per call.
+std::string scratch_dir(const std::string& name);
+
+}  // namespace tistsl::testing
+
+// Skips the current test with a clear message when ../shared is absent.
+#define TISTSL_REQUIRE_SHARED(var)                                                   \
+  const auto var##_opt = ::tistsl::testing::shared_dir();                            \
+  if (!var##_opt) GTEST_SKIP() << "../shared is absent: fixture-based test skipped"; \
+  const std::string var = *var##_opt

@@ -1,0 +1,13 @@
+# The tistsl binary: a table of CLI11 subcommands over the pipeline layer.
+add_library(tistsl_cli
+  cli/predict_command.cpp
+)
+target_include_directories(tistsl_cli PUBLIC ${TISTSL_ROOT})
+target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11)
+target_precompile_headers(tistsl_cli REUSE_FROM tistsl_model)
+
+add_executable(tistsl main.cpp)
+target_link_libraries(tistsl PRIVATE tistsl_cli)
+target_precompile_headers(tistsl REUSE_FROM tistsl_model)
+target_compile_options(tistsl PRIVATE -fPIC)  # matches the shared precompiled header
+set_target_properties(tistsl PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

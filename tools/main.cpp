@@ -1,0 +1,26 @@
+// tistsl: one binary, one table of subcommands, one place where errors become `error: ...`.
+#include <c10/util/Exception.h>
+
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "tools/cli/predict_command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"tistsl: temporally consistent stereo matching for surgical stereo video"};
+  app.require_subcommand(1);
+  tistsl::tools::add_predict_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  } catch (const c10::Error& error) {
+    std::cerr << "error: " << error.what_without_backtrace() << "\n";
+    return 1;
+  } catch (const std::exception& error) {
+    std::cerr << "error: " << error.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs every Debian package tistsl needs and builds it (Release, into build/).
+# Usage: tools/setup.sh            (as root, or with sudo available)
+# Env:   TISTSL_BUILD_DIR (default build), TISTSL_JOBS (default 2), TISTSL_SKIP_APT=1
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libtorch-dev            # LibTorch 1.13, CPU, with oneDNN and the Gloo backend
+  libopenblas0-openmp     # without it LibTorch falls back to the reference BLAS (~28x slower)
+  libgloo-dev             # headers the c10d Gloo backend needs
+  libopencv-dev libtbb-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3-torch           # tools/convert_igev_checkpoint.py and its test
+)
+
+if [[ "${TISTSL_SKIP_APT:-0}" != 1 ]]; then
+  missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    sudo=""; [[ $(id -u) -ne 0 ]] && sudo="sudo"
+    echo "setup: installing ${missing[*]}"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}"
+  fi
+fi
+
+build_dir="${TISTSL_BUILD_DIR:-build}"
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build "$build_dir" -j "${TISTSL_JOBS:-2}"

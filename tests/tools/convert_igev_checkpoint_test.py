@@ -3,7 +3,8 @@
 
 Usage: convert_igev_checkpoint_test.py CONVERTER [TISTSL_BINARY]
 
-TISTSL_BINARY is accepted for a later check against the C++ weight loader and is not used yet.
+When TISTSL_BINARY exists, the converted fixture checkpoint is also loaded by `tistsl predict`
+(the C++ strict loader) and run on the embedded sample pair.
 Prints one line per test and a final "N passed, M failed"; exits non-zero when a test fails.
 """
 
@@ -19,6 +20,7 @@ import traceback
 import torch
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parents[2]
+TISTSL_BINARY = None  # set by main
 
 DTYPES = {
     "F32": torch.float32,
@@ -181,6 +183,15 @@ def test_fixture_weights_round_trip(converter, work):
         assert converted_header[name]["dtype"] == header[name]["dtype"], name
         assert converted_header[name]["shape"] == header[name]["shape"], name
         assert converted_raw[name] == data, f"{name}: bytes differ"
+    if TISTSL_BINARY and os.path.isfile(TISTSL_BINARY):
+        sample = REPO_ROOT / "data" / "sample"
+        predict = subprocess.run(
+            [TISTSL_BINARY, "predict", "--weights", out, "--left", str(sample / "left.png"),
+             "--right", str(sample / "right.png"), "--iters", "1", "--threads", "2",
+             "--out", os.path.join(work, "disparity.pfm")],
+            capture_output=True, text=True, check=False)
+        assert predict.returncode == 0, predict.stdout + predict.stderr
+        assert "official IGEV-Stereo checkpoint" in predict.stdout, predict.stdout
     return None
 
 
@@ -198,6 +209,8 @@ def main(argv):
         print(f"usage: {argv[0]} CONVERTER [TISTSL_BINARY]", file=sys.stderr)
         return 2
     converter = argv[1]
+    global TISTSL_BINARY
+    TISTSL_BINARY = argv[2] if len(argv) > 2 else None
     torch.manual_seed(0)
     passed = failed = skipped = 0
     for test in TESTS:

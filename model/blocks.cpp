@@ -1,10 +1,12 @@
 #include "model/blocks.h"
 
+#include "model/conv3d.h"
+
 namespace tistsl::model {
 
 namespace nn = torch::nn;
 
-torch::Tensor basic_leaky_relu(const torch::Tensor& x) { return torch::leaky_relu(x, 0.01); }
+torch::Tensor basic_leaky_relu_(torch::Tensor x) { return torch::leaky_relu_(x, 0.01); }
 
 torch::Tensor instance_norm(const torch::Tensor& x) {
   return torch::instance_norm(x, /*weight=*/{}, /*bias=*/{}, /*running_mean=*/{},
@@ -31,12 +33,14 @@ BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : r
 torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
   torch::Tensor y = conv ? conv->forward(x) : conv_t->forward(x);
   y = bn ? bn->forward(y) : instance_norm(y);
-  return relu_ ? basic_leaky_relu(y) : y;
+  return relu_ ? basic_leaky_relu_(y) : y;
 }
 
 BasicConv3dImpl::BasicConv3dImpl(const ConvSpec& spec, bool use_bn, bool relu)
-    : use_bn_(use_bn), relu_(relu) {
+    : use_bn_(use_bn), relu_(relu), stride_(spec.stride), padding_(spec.padding) {
   if (spec.deconv) {
+    TORCH_CHECK(spec.kernel == 4 && spec.stride == 2 && spec.padding == 1,
+                "transposed 3D convolutions are implemented for kernel 4, stride 2, padding 1");
     conv_t = register_module(
         "conv", nn::ConvTranspose3d(nn::ConvTranspose3dOptions(spec.in, spec.out, spec.kernel)
                                         .stride(spec.stride)
@@ -52,9 +56,10 @@ BasicConv3dImpl::BasicConv3dImpl(const ConvSpec& spec, bool use_bn, bool relu)
 }
 
 torch::Tensor BasicConv3dImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = conv ? conv->forward(x) : conv_t->forward(x);
+  torch::Tensor y = conv ? conv3d(x, conv->weight, {}, stride_, padding_)
+                         : conv_transpose3d_k4s2p1(x, conv_t->weight);
   if (use_bn_) y = bn->forward(y);
-  return relu_ ? basic_leaky_relu(y) : y;
+  return relu_ ? basic_leaky_relu_(y) : y;
 }
 
 Conv2xImpl::Conv2xImpl(int64_t in, int64_t out, bool deconv, Norm norm) {
@@ -100,10 +105,10 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in, int64_t planes, int64_t stride)
 }
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = torch::relu(norm1->forward(conv1->forward(x)));
-  y = torch::relu(norm2->forward(conv2->forward(y)));
-  const torch::Tensor shortcut = downsample ? downsample->forward(x) : x;
-  return torch::relu(shortcut + y);
+  torch::Tensor y = norm1->forward(conv1->forward(x)).relu_();
+  y = norm2->forward(conv2->forward(y)).relu_();
+  // Out of place: the in-place ReLU above saved y for its backward.
+  return (y + (downsample ? downsample->forward(x) : x)).relu_();
 }
 
 }  // namespace tistsl::model

@@ -35,8 +35,8 @@ class BasicConv2dImpl : public torch::nn::Module {
 TORCH_MODULE(BasicConv2d);
 
 // Official `BasicConv(is_3d=True)`: Conv3d or ConvTranspose3d without bias, BatchNorm3d (always
-// created, applied when `use_bn`), LeakyReLU(0.01) when `relu`. The 3D convolutions are the
-// network's slowest layers on LibTorch's default CPU path, so they all pass through here.
+// created, applied when `use_bn`), LeakyReLU(0.01) when `relu`. The convolution runs on oneDNN
+// on the CPU (model/conv3d.h); transposed ones must be kernel 4, stride 2, padding 1.
 class BasicConv3dImpl : public torch::nn::Module {
  public:
   BasicConv3dImpl(const ConvSpec& spec, bool use_bn = true, bool relu = true);
@@ -49,6 +49,8 @@ class BasicConv3dImpl : public torch::nn::Module {
  private:
   bool use_bn_;
   bool relu_;
+  int64_t stride_;
+  int64_t padding_;
 };
 TORCH_MODULE(BasicConv3d);
 
@@ -92,8 +94,8 @@ class ResidualBlockImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ResidualBlock);
 
-// LeakyReLU with the official default slope.
-torch::Tensor basic_leaky_relu(const torch::Tensor& x);
+// LeakyReLU with the official default slope, in place on a fresh activation.
+torch::Tensor basic_leaky_relu_(torch::Tensor x);
 // Instance norm without affine parameters or running statistics (PyTorch's InstanceNorm2d default).
 torch::Tensor instance_norm(const torch::Tensor& x);
 

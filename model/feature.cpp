@@ -52,7 +52,7 @@ torch::Tensor run_blocks(nn::ModuleList& stages, torch::Tensor x) {
 
 }  // namespace
 
-torch::Tensor mobilenet_relu6(const torch::Tensor& x) { return torch::hardtanh(x, 0.0, 6.0); }
+torch::Tensor mobilenet_relu6_(torch::Tensor x) { return torch::hardtanh_(x, 0.0, 6.0); }
 
 DepthwiseSeparableImpl::DepthwiseSeparableImpl(int64_t in, int64_t out) {
   conv_dw = register_module("conv_dw", depthwise3x3(in, 1));
@@ -62,7 +62,7 @@ DepthwiseSeparableImpl::DepthwiseSeparableImpl(int64_t in, int64_t out) {
 }
 
 torch::Tensor DepthwiseSeparableImpl::forward(const torch::Tensor& x) {
-  const torch::Tensor y = mobilenet_relu6(bn1->forward(conv_dw->forward(x)));
+  const torch::Tensor y = mobilenet_relu6_(bn1->forward(conv_dw->forward(x)));
   return bn2->forward(conv_pw->forward(y));
 }
 
@@ -79,8 +79,8 @@ InvertedResidualImpl::InvertedResidualImpl(int64_t in, int64_t out, int64_t stri
 }
 
 torch::Tensor InvertedResidualImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = mobilenet_relu6(bn1->forward(conv_pw->forward(x)));
-  y = mobilenet_relu6(bn2->forward(conv_dw->forward(y)));
+  torch::Tensor y = mobilenet_relu6_(bn1->forward(conv_pw->forward(x)));
+  y = mobilenet_relu6_(bn2->forward(conv_dw->forward(y)));
   y = bn3->forward(conv_pwl->forward(y));
   return residual_ ? y + x : y;
 }
@@ -123,7 +123,7 @@ void FeatureImpl::init_trunk_weights() {
 }
 
 std::vector<torch::Tensor> FeatureImpl::forward(const torch::Tensor& image) {
-  const torch::Tensor stem = mobilenet_relu6(bn1->forward(conv_stem->forward(image)));
+  const torch::Tensor stem = mobilenet_relu6_(bn1->forward(conv_stem->forward(image)));
   const torch::Tensor x2 = run_blocks(block0, stem);
   const torch::Tensor x4 = run_blocks(block1, x2);
   const torch::Tensor x8 = run_blocks(block2, x4);

@@ -66,6 +66,7 @@ class FeatureImpl : public torch::nn::Module {
 };
 TORCH_MODULE(Feature);
 
-torch::Tensor mobilenet_relu6(const torch::Tensor& x);
+// ReLU6, in place on a fresh activation.
+torch::Tensor mobilenet_relu6_(torch::Tensor x);
 
 }  // namespace tistsl::model

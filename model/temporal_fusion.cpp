@@ -17,7 +17,7 @@ ChannelAttentionImpl::ChannelAttentionImpl(int64_t channels, int64_t reduction) 
 
 torch::Tensor ChannelAttentionImpl::forward(const torch::Tensor& x) {
   const auto mlp = [this](const torch::Tensor& pooled) {
-    return fc2->forward(torch::relu(fc1->forward(pooled)));
+    return fc2->forward(fc1->forward(pooled).relu_());
   };
   const torch::Tensor avg = x.mean({2, 3}, /*keepdim=*/true);  // [B,C,1,1]
   const torch::Tensor max = x.amax({2, 3}, /*keepdim=*/true);  // [B,C,1,1]

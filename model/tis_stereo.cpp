@@ -1,5 +1,6 @@
 #include "model/tis_stereo.h"
 
+#include "model/conv3d.h"
 #include "model/upsample.h"
 
 namespace tistsl::model {
@@ -87,7 +88,8 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   volume = corr_feature_att->forward(corr_stem->forward(volume), features_left[0]);
   const torch::Tensor gev = cost_agg->forward(volume, features_left);
   // [B,1,D,H,W] -> [B,D,H,W], softmax over disparity
-  const torch::Tensor probability = torch::softmax(classifier->forward(gev).squeeze(1), 1);
+  const torch::Tensor probability =
+      torch::softmax(conv3d(gev, classifier->weight, {}, 1, 1).squeeze(1), 1);
   encoding.init_disp = disparity_regression(probability);
   if (outputs == Outputs::kTraining) {
     const torch::Tensor xspx = spx_2->forward(spx_4->forward(features_left[0]), encoding.stem_2x);

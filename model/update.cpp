@@ -36,10 +36,10 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
                                    const std::vector<torch::Tensor>& inputs) {
   const torch::Tensor x = torch::cat(inputs, 1);
   const torch::Tensor hx = torch::cat({h, x}, 1);
-  const torch::Tensor z = torch::sigmoid(convz->forward(hx) + context[0]);
-  const torch::Tensor r = torch::sigmoid(convr->forward(hx) + context[1]);
-  const torch::Tensor q = torch::tanh(convq->forward(torch::cat({r * h, x}, 1)) + context[2]);
-  return (1 - z) * h + z * q;
+  const torch::Tensor z = convz->forward(hx).add_(context[0]).sigmoid_();
+  const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
+  const torch::Tensor q = convq->forward(torch::cat({r * h, x}, 1)).add_(context[2]).tanh_();
+  return torch::addcmul(h, z, q - h);  // (1 - z) h + z q
 }
 
 MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
@@ -51,9 +51,9 @@ MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
 }
 
 torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& geo) {
-  const torch::Tensor cor = torch::relu(convc2->forward(torch::relu(convc1->forward(geo))));
-  const torch::Tensor dis = torch::relu(convd2->forward(torch::relu(convd1->forward(disp))));
-  const torch::Tensor out = torch::relu(conv->forward(torch::cat({cor, dis}, 1)));
+  const torch::Tensor cor = convc2->forward(convc1->forward(geo).relu_()).relu_();
+  const torch::Tensor dis = convd2->forward(convd1->forward(disp).relu_()).relu_();
+  const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
   return torch::cat({out, disp}, 1);
 }
 
@@ -63,7 +63,7 @@ DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) {
-  return conv2->forward(torch::relu(conv1->forward(x)));
+  return conv2->forward(conv1->forward(x).relu_());
 }
 
 UpdateBlockImpl::UpdateBlockImpl(const std::vector<int64_t>& dims, int64_t levels,

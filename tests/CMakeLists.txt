@@ -31,6 +31,14 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
 tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/io/pfm_test.cpp
   stages/io/disparity_color_test.cpp
+  stages/io/binary_file_test.cpp
+  stages/io/png16_test.cpp
+  stages/io/float_tiff_test.cpp
+  stages/io/flo_test.cpp
+  stages/io/npy_test.cpp
+  stages/io/ply_test.cpp
+  stages/io/real_data_test.cpp
+  stages/geometry/depth_test.cpp
   stages/image_tensor_test.cpp
 )
 

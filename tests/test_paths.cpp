@@ -1,5 +1,7 @@
 #include "tests/test_paths.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
@@ -21,6 +23,7 @@ std::optional<std::string> shared_dir() {
   return std::nullopt;
 }
 
+// ctest runs tests of one binary in parallel processes: the pid keeps their directories apart.
 std::string scratch_dir(const std::string& name) {
   static std::atomic<int> counter{0};
   const fs::path dir =

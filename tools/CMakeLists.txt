@@ -1,9 +1,10 @@
 # The tistsl binary: a table of CLI11 subcommands over the pipeline layer.
 add_library(tistsl_cli
   cli/predict_command.cpp
+  cli/bench_model.cpp
 )
 target_include_directories(tistsl_cli PUBLIC ${TISTSL_ROOT})
-target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11)
+target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 target_precompile_headers(tistsl_cli REUSE_FROM tistsl_model)
 
 add_executable(tistsl main.cpp)

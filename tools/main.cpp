@@ -5,12 +5,16 @@
 #include <exception>
 #include <iostream>
 
+#include "tools/cli/bench_model.h"
 #include "tools/cli/predict_command.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"tistsl: temporally consistent stereo matching for surgical stereo video"};
   app.require_subcommand(1);
   tistsl::tools::add_predict_command(app);
+  CLI::App* bench = app.add_subcommand("bench", "throughput benchmarks");
+  bench->require_subcommand(1);
+  tistsl::tools::add_bench_model_command(*bench);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {

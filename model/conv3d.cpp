@@ -1,0 +1,72 @@
+#include "model/conv3d.h"
+
+#include <ATen/ops/mkldnn_convolution.h>
+
+namespace tistsl::model {
+
+namespace F = torch::nn::functional;
+using torch::indexing::Slice;
+
+bool uses_onednn(const torch::Tensor& input) {
+  return input.device().is_cpu() && input.scalar_type() == torch::kFloat32 &&
+         at::globalContext().userEnabledMkldnn();
+}
+
+torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
+                     const torch::Tensor& bias, int64_t stride, int64_t padding) {
+  if (!uses_onednn(input)) {
+    return torch::conv3d(input, weight, bias, stride, padding);
+  }
+  return at::mkldnn_convolution(input.contiguous(), weight.contiguous(),
+                                bias.defined() ? c10::optional<at::Tensor>(bias) : c10::nullopt,
+                                {padding, padding, padding}, {stride, stride, stride}, {1, 1, 1},
+                                1);
+}
+
+namespace {
+
+// For output phase a (0 even, 1 odd) tap j of the 2-tap sub-kernel reads kernel index 3 - a - 2j:
+// out[2m] = in[m-1] w[3] + in[m] w[1], out[2m+1] = in[m] w[2] + in[m+1] w[0].
+torch::Tensor phase_taps(int64_t a) { return torch::tensor({3 - a, 1 - a}, torch::kLong); }
+
+// [I,O,4,4,4] transposed-conv weight -> [O,I,2,2,2] direct-conv weight of phase (a, b, c).
+torch::Tensor phase_weight(const torch::Tensor& weight, int64_t a, int64_t b, int64_t c) {
+  const torch::Tensor device_taps[3] = {phase_taps(a).to(weight.device()),
+                                        phase_taps(b).to(weight.device()),
+                                        phase_taps(c).to(weight.device())};
+  return weight.index_select(2, device_taps[0])
+      .index_select(3, device_taps[1])
+      .index_select(4, device_taps[2])
+      .transpose(0, 1)
+      .contiguous();
+}
+
+}  // namespace
+
+torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight) {
+  TORCH_CHECK(
+      weight.dim() == 5 && weight.size(2) == 4 && weight.size(3) == 4 && weight.size(4) == 4,
+      "conv_transpose3d_k4s2p1 needs a 4x4x4 kernel, got ", weight.sizes());
+  if (!uses_onednn(input)) return torch::conv_transpose3d(input, weight, {}, 2, 1);
+  const int64_t b = input.size(0), d = input.size(2), h = input.size(3), w = input.size(4);
+  const torch::Tensor padded = F::pad(input, F::PadFuncOptions({1, 1, 1, 1, 1, 1}));
+  std::vector<torch::Tensor> phases;
+  for (int64_t a = 0; a < 2; ++a) {
+    for (int64_t p = 0; p < 2; ++p) {
+      for (int64_t q = 0; q < 2; ++q) {
+        // Phase (a,p,q) reads padded positions [a, a+n] along each axis.
+        const torch::Tensor window = padded.index(
+            {Slice(), Slice(), Slice(a, a + d + 1), Slice(p, p + h + 1), Slice(q, q + w + 1)});
+        phases.push_back(conv3d(window, phase_weight(weight, a, p, q), {}, 1, 0));
+      }
+    }
+  }
+  const int64_t out = weight.size(1);
+  // [2*2*2*B, O, D, H, W] -> [2,2,2,B,O,D,H,W] -> [B,O,D,2,H,2,W,2] -> [B,O,2D,2H,2W]
+  return torch::stack(phases, 0)
+      .view({2, 2, 2, b, out, d, h, w})
+      .permute({3, 4, 5, 0, 6, 1, 7, 2})
+      .reshape({b, out, 2 * d, 2 * h, 2 * w});
+}
+
+}  // namespace tistsl::model

@@ -1,0 +1,23 @@
+// 3D convolutions on oneDNN. LibTorch 1.13 sends most CPU 3D convolutions down its im2col path,
+// about 20x slower than oneDNN; these functions call oneDNN directly on CPU float32 and fall back
+// to LibTorch's own dispatch elsewhere (CUDA, other dtypes). Both are differentiable.
+#pragma once
+
+#include <torch/torch.h>
+
+namespace tistsl::model {
+
+// Same result as torch::conv3d(input, weight, bias, stride, padding) (no dilation, groups 1).
+torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
+                     const torch::Tensor& bias, int64_t stride, int64_t padding);
+
+// Same result as torch::conv_transpose3d(input, weight, {}, 2, 1) with a 4x4x4 kernel, the only
+// transposed 3D convolution IGEV uses: computed as 8 stride-1 convolutions with 2x2x2 kernels,
+// one per output phase, interleaved (no zero insertion, no wasted arithmetic).
+// input [B,I,D,H,W], weight [I,O,4,4,4] -> [B,O,2D,2H,2W]
+torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight);
+
+// Whether the oneDNN path applies to this input.
+bool uses_onednn(const torch::Tensor& input);
+
+}  // namespace tistsl::model

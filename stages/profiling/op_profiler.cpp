@@ -1,0 +1,139 @@
+#include "stages/profiling/op_profiler.h"
+
+#include <ATen/record_function.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+
+namespace tistsl::stages {
+
+struct OpProfiler::State {
+  std::mutex mutex;
+  std::map<std::string, OpStat> stats;
+  double flop = 0;
+};
+
+namespace {
+
+std::atomic<OpProfiler::State*> active{nullptr};
+thread_local int convolution_depth = 0;
+
+struct Started : at::ObserverContext {
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+};
+
+double product(c10::IntArrayRef sizes, size_t from) {
+  double p = 1;
+  for (size_t i = from; i < sizes.size(); ++i) p *= static_cast<double>(sizes[i]);
+  return p;
+}
+
+// aten::convolution(input, weight, bias, stride, padding, dilation, transposed, output_padding,
+// groups) and aten::mkldnn_convolution(input, weight, bias, padding, stride, dilation, groups):
+// 2 * (output elements of a direct conv | input elements of a transposed one) * (channels per
+// group) * kernel volume. Weight is [out, in/g, k...] or [in, out/g, k...].
+double convolution_flop(const at::RecordFunction& fn, const at::Tensor& output) {
+  const auto inputs = fn.inputs();
+  if (inputs.size() < 7 || !inputs[0].isTensor() || !inputs[1].isTensor()) return 0;
+  const at::Tensor& input = inputs[0].toTensor();
+  const at::Tensor& weight = inputs[1].toTensor();
+  const bool transposed = inputs.size() >= 9 && inputs[6].isBool() && inputs[6].toBool();
+  const double kernel = product(weight.sizes(), 2);
+  if (transposed) {
+    return 2.0 * static_cast<double>(input.numel()) * static_cast<double>(weight.size(1)) * kernel;
+  }
+  return 2.0 * static_cast<double>(output.numel()) * static_cast<double>(weight.size(1)) * kernel;
+}
+
+double bmm_flop(const at::RecordFunction& fn) {
+  const auto inputs = fn.inputs();
+  if (inputs.size() < 2 || !inputs[0].isTensor() || !inputs[1].isTensor()) return 0;
+  const at::Tensor& a = inputs[0].toTensor();  // [b, m, k]
+  const at::Tensor& b = inputs[1].toTensor();  // [b, k, n]
+  if (a.dim() != 3 || b.dim() != 3) return 0;
+  return 2.0 * static_cast<double>(a.size(0) * a.size(1) * a.size(2) * b.size(2));
+}
+
+bool is_convolution(const std::string& name) {
+  return name == "aten::convolution" || name == "aten::mkldnn_convolution";
+}
+
+std::unique_ptr<at::ObserverContext> on_start(const at::RecordFunction& fn) {
+  if (is_convolution(fn.name())) ++convolution_depth;
+  return std::make_unique<Started>();
+}
+
+void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
+  OpProfiler::State* state = active.load();
+  if (state == nullptr || context == nullptr) return;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                       static_cast<Started*>(context)->start)
+                             .count();
+  const std::string name = fn.name();
+  double flop = 0;
+  if (is_convolution(name)) {
+    // Only the outermost convolution counts: aten::convolution calls mkldnn_convolution.
+    const auto outputs = fn.outputs();
+    if (--convolution_depth == 0 && !outputs.empty() && outputs[0].isTensor()) {
+      flop = convolution_flop(fn, outputs[0].toTensor());
+    }
+  } else if (name == "aten::bmm" && convolution_depth == 0) {
+    flop = bmm_flop(fn);
+  }
+  std::lock_guard<std::mutex> lock(state->mutex);
+  OpStat& stat = state->stats[name];
+  stat.name = name;
+  stat.calls += 1;
+  stat.seconds += seconds;
+  state->flop += flop;
+}
+
+}  // namespace
+
+OpProfiler::OpProfiler(bool count_flop) {
+  auto* state = new State;
+  State* expected = nullptr;
+  if (!active.compare_exchange_strong(expected, state)) {
+    delete state;
+    throw std::logic_error("only one OpProfiler may be active at a time");
+  }
+  handle_ = at::addGlobalCallback(at::RecordFunctionCallback(&on_start, &on_end)
+                                      .needsInputs(count_flop)
+                                      .needsOutputs(count_flop)
+                                      .scopes({at::RecordScope::FUNCTION}));
+}
+
+OpProfiler::~OpProfiler() {
+  at::removeCallback(handle_);
+  delete active.exchange(nullptr);
+}
+
+std::vector<OpStat> OpProfiler::stats() const {
+  State* state = active.load();
+  std::lock_guard<std::mutex> lock(state->mutex);
+  std::vector<OpStat> out;
+  for (const auto& [name, stat] : state->stats) out.push_back(stat);
+  std::sort(out.begin(), out.end(),
+            [](const OpStat& a, const OpStat& b) { return a.seconds > b.seconds; });
+  return out;
+}
+
+double OpProfiler::flop() const {
+  State* state = active.load();
+  std::lock_guard<std::mutex> lock(state->mutex);
+  return state->flop;
+}
+
+void OpProfiler::reset() {
+  State* state = active.load();
+  std::lock_guard<std::mutex> lock(state->mutex);
+  state->stats.clear();
+  state->flop = 0;
+}
+
+}  // namespace tistsl::stages

@@ -1,0 +1,41 @@
+// Per-operator time and arithmetic of LibTorch work, observed through ATen's RecordFunction.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace tistsl::stages {
+
+struct OpStat {
+  std::string name;  // ATen operator, e.g. "aten::convolution"
+  int64_t calls = 0;
+  double seconds = 0;  // inclusive wall time (nested operators count in their callers too)
+};
+
+// While alive, records every ATen operator called by any thread and, with `count_flop`, the
+// floating-point operations of convolutions (2 * MACs, transposed ones included) and batched
+// matrix products outside them. Counting needs every operator's inputs, which slows LibTorch
+// down several times: time with count_flop = false. One profiler at a time per process;
+// construction and destruction are not thread-safe, recording is.
+class OpProfiler {
+ public:
+  explicit OpProfiler(bool count_flop);
+  ~OpProfiler();
+  OpProfiler(const OpProfiler&) = delete;
+  OpProfiler& operator=(const OpProfiler&) = delete;
+
+  // Operators sorted by decreasing time.
+  std::vector<OpStat> stats() const;
+  // Floating-point operations recorded so far (convolutions and matrix products).
+  double flop() const;
+  void reset();
+
+  struct State;
+
+ private:
+  uint64_t handle_;
+};
+
+}  // namespace tistsl::stages

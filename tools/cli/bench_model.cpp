@@ -1,0 +1,173 @@
+#include "tools/cli/bench_model.h"
+
+#include <chrono>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "model/tis_stereo.h"
+#include "pipeline/thread_budget.h"
+#include "stages/precision.h"
+#include "stages/profiling/op_profiler.h"
+#include "stages/tis_matcher.h"
+
+namespace tistsl::tools {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// Peak resident set size of this process (VmHWM), MiB.
+double peak_rss_mb() {
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmHWM:") {
+      double kb = 0;
+      status >> kb;
+      return kb / 1024.0;
+    }
+  }
+  return 0;
+}
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+void validate(const BenchModelOptions& o) {
+  if (o.height < 32 || o.width < 32 || o.height % 32 || o.width % 32) {
+    throw std::invalid_argument("--height and --width must be positive multiples of 32, got " +
+                                std::to_string(o.height) + "x" + std::to_string(o.width));
+  }
+  if (o.mode != "ip" && o.mode != "fvp") {
+    throw std::invalid_argument("--mode must be ip or fvp, got '" + o.mode + "'");
+  }
+  if (o.reps < 1) throw std::invalid_argument("--reps must be >= 1, got " + std::to_string(o.reps));
+  if (o.iters < 1) throw std::invalid_argument("--iters must be >= 1");
+}
+
+// GFLOP/s of a GRU-sized 3x3 convolution (384 -> 128 channels at 64x80), the machine's
+// reachable convolution throughput for the fraction reported next to the network's.
+double reference_conv_gflops(const torch::Device& device, stages::Precision precision) {
+  const torch::Tensor x = torch::randn({1, 384, 64, 80}, torch::TensorOptions().device(device));
+  torch::nn::Conv2d conv(torch::nn::Conv2dOptions(384, 128, 3).padding(1));
+  conv->to(device);
+  const double flop = 2.0 * 128 * 64 * 80 * 384 * 9;
+  const stages::PrecisionScope scope(precision, device);
+  conv->forward(x);
+  std::vector<double> times;
+  for (int i = 0; i < 5; ++i) {
+    const auto start = Clock::now();
+    conv->forward(x);
+    stages::synchronize(device);
+    times.push_back(seconds_since(start));
+  }
+  return flop / median(times) / 1e9;
+}
+
+}  // namespace
+
+void run_bench_model(const BenchModelOptions& o) {
+  validate(o);
+  pipeline::ThreadBudget budget(o.threads);
+  const torch::Device device = stages::parse_device(o.device);
+  const stages::Precision precision = stages::parse_precision(o.precision);
+  torch::manual_seed(0);
+  model::TisStereo network(model::TisOptions::preset(o.preset));
+  network->to(device);
+  network->eval();
+  c10::InferenceMode inference;
+  const auto image = [&] { return torch::rand({1, 3, o.height, o.width}, device) * 255; };
+  const torch::Tensor left = image(), right = image();
+  const bool stream = o.mode == "fvp";
+  model::TemporalState state;
+  const auto run_once = [&] {
+    const stages::PrecisionScope scope(precision, device);
+    model::FramePrediction frame =
+        network->forward_frame(left, right, stream && !state.empty() ? &state : nullptr, o.iters);
+    if (stream) state = std::move(frame.state);
+    stages::synchronize(device);
+  };
+  double gflop = 0;
+  {
+    stages::OpProfiler profiler(/*count_flop=*/true);  // the warm-up pass counts the arithmetic
+    run_once();
+    if (stream) {  // the first frame skips fusion; count a fused one
+      profiler.reset();
+      run_once();
+    }
+    gflop = profiler.flop() / 1e9;
+  }
+  std::vector<stages::OpStat> ops;
+  if (o.profile) {  // a warm pass: the first one also builds oneDNN's kernels
+    stages::OpProfiler profiler(/*count_flop=*/false);
+    run_once();
+    ops = profiler.stats();
+  }
+  std::vector<double> times;
+  for (int r = 0; r < o.reps; ++r) {
+    const auto start = Clock::now();
+    run_once();
+    times.push_back(seconds_since(start));
+  }
+  const double median_s = median(times);
+  const double reference = reference_conv_gflops(device, precision);
+  nlohmann::json out = {{"height", o.height},
+                        {"width", o.width},
+                        {"iters", o.iters},
+                        {"mode", o.mode},
+                        {"precision", o.precision},
+                        {"preset", o.preset},
+                        {"device", o.device},
+                        {"threads", budget.threads()},
+                        {"reps", o.reps},
+                        {"median_s", median_s},
+                        {"times_s", times},
+                        {"peak_rss_mb", peak_rss_mb()},
+                        {"gflop", gflop},
+                        {"network_gflops", gflop / median_s},
+                        {"reference_conv_gflops", reference},
+                        {"conv_throughput_fraction", gflop / median_s / reference}};
+  if (o.json) {
+    std::cout << out.dump() << "\n";
+  } else {
+    for (const auto& [key, value] : out.items()) {
+      std::cout << std::left << std::setw(26) << key << value.dump() << "\n";
+    }
+  }
+  if (o.profile) {
+    std::cout << "slowest operators in one pass (inclusive seconds, calls):\n";
+    for (size_t i = 0; i < std::min<size_t>(ops.size(), 25); ++i) {
+      std::cout << "  " << std::left << std::setw(40) << ops[i].name << std::setw(12)
+                << ops[i].seconds << ops[i].calls << "\n";
+    }
+  }
+}
+
+void add_bench_model_command(CLI::App& bench) {
+  auto o = std::make_shared<BenchModelOptions>();
+  CLI::App* command = bench.add_subcommand("model", "time the network alone on random inputs");
+  command->add_option("--height", o->height, "input height (multiple of 32)")
+      ->capture_default_str();
+  command->add_option("--width", o->width, "input width (multiple of 32)")->capture_default_str();
+  command->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
+  command->add_option("--mode", o->mode, "ip | fvp (streaming)")->capture_default_str();
+  command->add_option("--precision", o->precision, "fp32 | bf16")->capture_default_str();
+  command->add_option("--preset", o->preset, "official | small")->capture_default_str();
+  command->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
+  command->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
+  command->add_option("--reps", o->reps, "timed passes after one warm-up")->capture_default_str();
+  command->add_flag("--json", o->json, "print one JSON object");
+  command->add_flag("--profile", o->profile, "also list the slowest operators");
+  command->callback([o] { run_bench_model(*o); });
+}
+
+}  // namespace tistsl::tools

@@ -1,0 +1,29 @@
+// `tistsl bench model`: times the network alone on random inputs.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <string>
+
+namespace tistsl::tools {
+
+struct BenchModelOptions {
+  int64_t height = 256;     // pixels, a multiple of 32
+  int64_t width = 320;      // pixels, a multiple of 32
+  int64_t iters = 12;       // GRU iterations (inference: last one upsampled)
+  std::string mode = "ip";  // ip: independent pairs; fvp: a stream, each frame fusing the last
+  std::string precision = "fp32";  // fp32 | bf16
+  std::string preset = "official";
+  std::string device = "cpu";
+  int threads = 2;
+  int reps = 5;          // timed forward passes after one warm-up
+  bool json = false;     // one JSON object instead of a table
+  bool profile = false;  // also print the slowest operators
+};
+
+// Adds `model` under the `bench` subcommand.
+void add_bench_model_command(CLI::App& bench);
+
+void run_bench_model(const BenchModelOptions& options);
+
+}  // namespace tistsl::tools

@@ -1,5 +1,7 @@
 #include "model/geometry.h"
 
+#include <c10/core/impl/LocalDispatchKeySet.h>
+
 #include <cmath>
 
 namespace tistsl::model {
@@ -25,6 +27,9 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
       batch_(match_left.size(0)),
       height_(match_left.size(2)),
       width_(match_left.size(3)) {
+  // The volume and its lookups stay fp32 under any autocast, as in the official code: the
+  // correlation sums 96 products and bf16 would round them to 3 significant digits.
+  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
   const int64_t b = batch_, h = height_, w = width_;
   // All-pairs correlation, a plain dot product over channels (no 1/sqrt(C), unlike RAFT):
   // [B,C,H,W1] x [B,C,H,W2] -> [B,H,W1,W2] -> [B*H*W1,1,1,W2]
@@ -48,6 +53,7 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
 }
 
 torch::Tensor CombinedGeoEncodingVolume::lookup(const torch::Tensor& disp) const {
+  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
   const int64_t taps = 2 * radius_ + 1;
   const torch::Tensor dx =
       torch::linspace(-radius_, radius_, taps, disp.options()).view({1, 1, taps, 1});

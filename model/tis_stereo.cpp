@@ -113,7 +113,9 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
                                    Trace* trace) {
   ContextFeatures raw = cnet->forward(image, options_.n_gru_layers);
   for (size_t i = 0; i < raw.hidden.size(); ++i) {
-    encoding.net.push_back(torch::tanh(raw.hidden[i]));
+    // The recurrent state stays fp32 under autocast: bf16 rounding would accumulate over the
+    // iterations (the GRU update h + z (q - h) promotes to the state's type).
+    encoding.net.push_back(torch::tanh(raw.hidden[i]).to(torch::kFloat32));
     const torch::Tensor zqr =
         context_zqr_convs[i]->as<nn::Conv2d>()->forward(torch::relu(raw.context[i]));
     // [B,3C,H,W] -> cz [0:C], cr [C:2C], cq [2C:3C]

@@ -38,18 +38,22 @@ tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/io/npy_test.cpp
   stages/io/ply_test.cpp
   stages/io/real_data_test.cpp
+  stages/precision_test.cpp
   stages/geometry/depth_test.cpp
   stages/image_tensor_test.cpp
 )
 
 tistsl_add_test_binary(tistsl_pipeline_tests tistsl_pipeline
   pipeline/thread_budget_test.cpp
+  pipeline/memory_policy_test.cpp
 )
 
 tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/predict_command_test.cpp
+  tools/bench_model_test.cpp
 )
 target_compile_definitions(tistsl_tools_tests PRIVATE TISTSL_EXECUTABLE="$<TARGET_FILE:tistsl>")
+target_link_libraries(tistsl_tools_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(tistsl_tools_tests tistsl)
 
 find_package(Python3 COMPONENTS Interpreter)

@@ -5,10 +5,12 @@
 #include <exception>
 #include <iostream>
 
+#include "pipeline/memory_policy.h"
 #include "tools/cli/bench_model.h"
 #include "tools/cli/predict_command.h"
 
 int main(int argc, char** argv) {
+  tistsl::pipeline::install_caching_allocator();
   CLI::App app{"tistsl: temporally consistent stereo matching for surgical stereo video"};
   app.require_subcommand(1);
   tistsl::tools::add_predict_command(app);

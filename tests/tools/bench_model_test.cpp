@@ -6,24 +6,13 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tests/tools/tistsl_process.h"
+
 namespace tistsl::tools {
 namespace {
 
-struct CommandResult {
-  int status;
-  std::string output;
-};
-
-CommandResult run_tistsl(const std::string& arguments, bool merge_stderr = true) {
-  const std::string command =
-      std::string(TISTSL_EXECUTABLE) + " " + arguments + (merge_stderr ? " 2>&1" : " 2>/dev/null");
-  CommandResult result{0, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  std::array<char, 512> buffer{};
-  while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) result.output += buffer.data();
-  result.status = pclose(pipe);
-  return result;
-}
+using tistsl::testing::CommandResult;
+using tistsl::testing::run_tistsl;
 
 TEST(BenchModel, ReportsTimingsMemoryAndArithmeticAsJson) {
   for (const std::string mode : {"ip", "fvp"}) {

@@ -12,24 +12,13 @@
 #include "stages/image_tensor.h"
 #include "stages/io/pfm.h"
 #include "tests/test_paths.h"
+#include "tests/tools/tistsl_process.h"
 
 namespace tistsl::tools {
 namespace {
 
-struct CommandResult {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-CommandResult run_tistsl(const std::string& arguments) {
-  const std::string command = std::string(TISTSL_EXECUTABLE) + " " + arguments + " 2>&1";
-  CommandResult run{0, ""};
-  FILE* pipe = popen(command.c_str(), "r");
-  std::array<char, 512> buffer{};
-  while (fgets(buffer.data(), buffer.size(), pipe) != nullptr) run.output += buffer.data();
-  run.status = pclose(pipe);
-  return run;
-}
+using tistsl::testing::CommandResult;
+using tistsl::testing::run_tistsl;
 
 // Writes the fixture's [1,3,H,W] RGB tensor as a PNG (BGR on disk).
 void write_tensor_png(const torch::Tensor& rgb, const std::string& path) {

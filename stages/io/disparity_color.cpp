@@ -1,20 +1,16 @@
 #include "stages/io/disparity_color.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <vector>
 
+#include "stages/io/binary_file.h"
+
 namespace tistsl::stages {
 
 namespace {
-
-namespace fs = std::filesystem;
 
 bool is_valid(float d) { return std::isfinite(d) && d > 0.0f; }
 
@@ -78,27 +74,7 @@ std::pair<float, float> disparity_range(const cv::Mat& disparity_f32) {
 }
 
 void write_png_atomic(const std::string& path, const cv::Mat& image) {
-  static std::atomic<int> counter{0};
-  const fs::path target(path);
-  // imwrite picks the encoder from the extension, so the temporary name must end in .png.
-  const std::string unique = std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  const std::string temp =
-      (target.parent_path() / ("." + target.stem().string() + ".tmp-" + unique + ".png")).string();
-  bool written = false;
-  std::string reason = "imwrite failed";
-  try {
-    written = cv::imwrite(temp, image);
-  } catch (const cv::Exception& e) {
-    reason = e.err;
-  }
-  std::error_code error;
-  if (written) fs::rename(temp, path, error);
-  if (!written || error) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    throw std::runtime_error("cannot write PNG '" + path +
-                             "': " + (written ? error.message() : reason));
-  }
+  encode_image_file_atomic(path, "PNG", ".png", image);
 }
 
 }  // namespace tistsl::stages

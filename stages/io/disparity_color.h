@@ -24,9 +24,9 @@ cv::Mat colorize_disparity(const cv::Mat& disparity_f32, float min_disp, float m
 // to [value - 0.5, value + 0.5] so it stays usable; {0, 1} when no pixel is valid.
 std::pair<float, float> disparity_range(const cv::Mat& disparity_f32);
 
-// Writes `image` as PNG through cv::imwrite under a temporary `.png` name in the same directory,
-// then renames it to `path`, so `path` never holds a half-written file. Throws std::runtime_error
-// naming `path` when encoding or the rename fails.
+// Writes `image` as PNG through a temporary file in the same directory renamed into place, so
+// `path` never holds a half-written file. Throws std::runtime_error("PNG 'PATH': ...") when
+// encoding or writing fails.
 void write_png_atomic(const std::string& path, const cv::Mat& image);
 
 }  // namespace tistsl::stages

@@ -1,36 +1,23 @@
 #include "stages/io/pfm.h"
 
-#include <unistd.h>
-
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <stdexcept>
 #include <vector>
+
+#include "stages/io/binary_file.h"
 
 namespace tistsl::stages {
 
 namespace {
 
-namespace fs = std::filesystem;
-
 // Larger than any real stereo frame; keeps a corrupt header from asking for terabytes.
 constexpr int64_t kMaxSide = 100000;
-
-bool host_is_little_endian() {
-  const uint16_t one = 1;
-  uint8_t first = 0;
-  std::memcpy(&first, &one, 1);
-  return first == 1;
-}
 
 void swap_bytes_of_floats(char* data, size_t count) {
   for (size_t i = 0; i < count; ++i) std::reverse(data + 4 * i, data + 4 * i + 4);
@@ -113,35 +100,24 @@ Header parse_header(const std::string& path, const std::vector<char>& bytes) {
   return header;
 }
 
-std::vector<char> read_all(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open file");
-  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) fail(path, "read error");
-  return bytes;
-}
-
-std::string temporary_path(const fs::path& target) {
-  static std::atomic<int> counter{0};
-  const std::string unique = std::to_string(::getpid()) + "-" + std::to_string(counter++);
-  return (target.parent_path() / ("." + target.filename().string() + ".tmp-" + unique)).string();
-}
-
-void write_rows(std::ofstream& out, const cv::Mat& image) {
+// Header, then rows bottom to top, little-endian.
+std::string encode(const cv::Mat& image) {
+  std::string bytes = std::string(image.channels() == 1 ? "Pf" : "PF") + "\n" +
+                      std::to_string(image.cols) + " " + std::to_string(image.rows) + "\n-1\n";
   const size_t row_bytes = image.cols * image.elemSize();
-  std::vector<char> row(row_bytes);
   const bool swap = !host_is_little_endian();
   for (int y = image.rows - 1; y >= 0; --y) {
-    std::memcpy(row.data(), image.ptr(y), row_bytes);
-    if (swap) swap_bytes_of_floats(row.data(), row_bytes / 4);
-    out.write(row.data(), static_cast<std::streamsize>(row_bytes));
+    const size_t offset = bytes.size();
+    bytes.append(reinterpret_cast<const char*>(image.ptr(y)), row_bytes);
+    if (swap) swap_bytes_of_floats(bytes.data() + offset, row_bytes / 4);
   }
+  return bytes;
 }
 
 }  // namespace
 
 cv::Mat read_pfm(const std::string& path) {
-  const std::vector<char> bytes = read_all(path);
+  const std::vector<char> bytes = read_binary_file(path, "PFM");
   const Header header = parse_header(path, bytes);
   const uint64_t row_bytes = static_cast<uint64_t>(header.width) * header.channels * 4;
   const uint64_t expected = row_bytes * static_cast<uint64_t>(header.height);
@@ -171,28 +147,8 @@ void write_pfm(const std::string& path, const cv::Mat& image) {
     throw std::invalid_argument("write_pfm '" + path +
                                 "': image must be a non-empty CV_32FC1 or CV_32FC3 matrix");
   }
-  const std::string temp = temporary_path(fs::path(path));
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) fail(path, "cannot create temporary file '" + temp + "'");
-    out << (image.channels() == 1 ? "Pf" : "PF") << '\n'
-        << image.cols << ' ' << image.rows << '\n'
-        << "-1\n";
-    write_rows(out, image);
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      fs::remove(temp, ignored);
-      fail(path, "write failed (disk full?)");
-    }
-  }
-  std::error_code error;
-  fs::rename(temp, path, error);
-  if (error) {
-    std::error_code ignored;
-    fs::remove(temp, ignored);
-    fail(path, "cannot rename temporary file into place: " + error.message());
-  }
+  const std::string bytes = encode(image);
+  write_binary_file_atomic(path, "PFM", bytes.data(), bytes.size());
 }
 
 }  // namespace tistsl::stages

@@ -2,12 +2,38 @@
 # random generators before every test.
 include(GoogleTest)
 
-add_library(tistsl_test_main STATIC test_main.cpp test_paths.cpp)
-target_include_directories(tistsl_test_main PUBLIC ${TISTSL_ROOT})
-target_link_libraries(tistsl_test_main PUBLIC tistsl_model GTest::gtest)
-target_compile_definitions(tistsl_test_main PUBLIC
+add_library(tistsl_test_paths STATIC test_paths.cpp)
+target_include_directories(tistsl_test_paths PUBLIC ${TISTSL_ROOT})
+target_link_libraries(tistsl_test_paths PUBLIC GTest::gtest)
+target_compile_definitions(tistsl_test_paths PUBLIC
   TISTSL_SOURCE_DIR="${TISTSL_ROOT}" TISTSL_BINARY_DIR="${CMAKE_BINARY_DIR}")
+
+add_library(tistsl_test_main STATIC test_main.cpp)
+target_link_libraries(tistsl_test_main PUBLIC tistsl_model tistsl_test_paths)
 target_precompile_headers(tistsl_test_main REUSE_FROM tistsl_model)
+
+# The data library's tests build without LibTorch, in seconds.
+add_executable(tistsl_data_tests
+  data_test_main.cpp
+  # io/
+  stages/io/pfm_test.cpp
+  stages/io/disparity_color_test.cpp
+  stages/io/binary_file_test.cpp
+  stages/io/png16_test.cpp
+  stages/io/float_tiff_test.cpp
+  stages/io/flo_test.cpp
+  stages/io/npy_test.cpp
+  stages/io/ply_test.cpp
+  stages/io/real_data_test.cpp
+  # geometry/
+  stages/geometry/depth_test.cpp
+  # video/
+  # datasets/
+  # synth/
+  # eval/
+)
+target_link_libraries(tistsl_data_tests PRIVATE tistsl_data tistsl_test_paths)
+gtest_discover_tests(tistsl_data_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 1200)
 
 function(tistsl_add_test_binary name library)
   add_executable(${name} ${ARGN})
@@ -29,17 +55,7 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
 )
 
 tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
-  stages/io/pfm_test.cpp
-  stages/io/disparity_color_test.cpp
-  stages/io/binary_file_test.cpp
-  stages/io/png16_test.cpp
-  stages/io/float_tiff_test.cpp
-  stages/io/flo_test.cpp
-  stages/io/npy_test.cpp
-  stages/io/ply_test.cpp
-  stages/io/real_data_test.cpp
   stages/precision_test.cpp
-  stages/geometry/depth_test.cpp
   stages/image_tensor_test.cpp
 )
 

@@ -27,7 +27,8 @@ std::optional<std::string> shared_dir() {
 std::string scratch_dir(const std::string& name) {
   static std::atomic<int> counter{0};
   const fs::path dir =
-      fs::path(binary_dir()) / "test_scratch" / (name + "_" + std::to_string(counter++));
+      fs::path(binary_dir()) / "test_scratch" /
+      (name + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();

@@ -1,0 +1,63 @@
+#include "stages/synth/synth_options.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace tistsl::stages {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+template <typename T>
+void require(bool rule_holds, const std::string& name, const std::string& rule, T value) {
+  if (rule_holds) return;
+  std::ostringstream message;
+  message << "synth option " << name << " must be " << rule << ", got " << value;
+  throw std::invalid_argument(message.str());
+}
+
+bool finite_in(double value, double low, double high) {
+  return std::isfinite(value) && value >= low && value <= high;
+}
+
+}  // namespace
+
+double synth_focal_px(const SynthOptions& options) {
+  if (options.focal_px > 0.0) return options.focal_px;
+  return 0.5 * options.width / std::tan(0.5 * options.fov_deg * kPi / 180.0);
+}
+
+void validate_synth_options(const SynthOptions& o) {
+  require(o.width >= 16 && o.width <= 8192, "width", "in [16, 8192] px", o.width);
+  require(o.height >= 16 && o.height <= 8192, "height", "in [16, 8192] px", o.height);
+  require(o.frames >= 1 && o.frames <= 100000, "frames", "in [1, 100000]", o.frames);
+  require(finite_in(o.min_depth_mm, 1e-3, 1e6), "min_depth_mm", "finite and in [0.001, 1e6] mm",
+          o.min_depth_mm);
+  require(finite_in(o.max_depth_mm, o.min_depth_mm, 1e6) && o.max_depth_mm > o.min_depth_mm,
+          "max_depth_mm", "finite and in (min_depth_mm, 1e6] mm", o.max_depth_mm);
+  require(std::isfinite(o.baseline_mm) && o.baseline_mm > 0.0 && o.baseline_mm < o.min_depth_mm,
+          "baseline_mm", "finite and in (0, min_depth_mm) mm", o.baseline_mm);
+  require(o.focal_px == 0.0 || finite_in(o.focal_px, 1.0, 1e5), "focal_px",
+          "0 (from fov_deg) or in [1, 1e5] px", o.focal_px);
+  require(finite_in(o.fov_deg, 5.0, 120.0), "fov_deg", "in [5, 120] degrees", o.fov_deg);
+  const double corner = std::atan(0.5 * std::hypot(o.width, o.height) / synth_focal_px(o));
+  require(corner <= 70.0 * kPi / 180.0, "focal_px",
+          "large enough for the image corners to lie within 70 degrees of the optical axis",
+          synth_focal_px(o));
+  require(finite_in(o.camera_speed_mm, 0.0, o.min_depth_mm / 4.0), "camera_speed_mm",
+          "in [0, min_depth_mm / 4] mm per frame", o.camera_speed_mm);
+  require(finite_in(o.camera_rotation_deg, 0.0, 2.0), "camera_rotation_deg",
+          "in [0, 2] degrees per frame", o.camera_rotation_deg);
+  require(finite_in(o.deformation_mm, 0.0, o.min_depth_mm / 4.0), "deformation_mm",
+          "in [0, min_depth_mm / 4] mm", o.deformation_mm);
+  require(finite_in(o.deformation_period, 2.0, 1e6), "deformation_period", "in [2, 1e6] frames",
+          o.deformation_period);
+  require(finite_in(o.highlight_strength, 0.0, 10.0), "highlight_strength", "in [0, 10]",
+          o.highlight_strength);
+  require(finite_in(o.low_texture_fraction, 0.0, 1.0), "low_texture_fraction", "in [0, 1]",
+          o.low_texture_fraction);
+}
+
+}  // namespace tistsl::stages

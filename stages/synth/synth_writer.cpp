@@ -11,6 +11,7 @@
 #include "stages/io/binary_file.h"
 #include "stages/io/flo.h"
 #include "stages/io/pfm.h"
+#include "stages/io/png16.h"
 #include "stages/synth/synthetic_video.h"
 
 namespace tistsl::stages {
@@ -91,22 +92,28 @@ void write_calibration_file(const fs::path& path, const SyntheticVideo& video) {
   write_calibration(path.string(), calibration);
 }
 
-void write_frames(const fs::path& dir, const SyntheticVideo& video) {
-  for (const char* folder : {"left", "right", "disparity", "flow"})
-    make_directory(dir / folder, dir);
+void write_frames(const fs::path& dir, const SyntheticVideo& video, bool compact) {
+  make_directory(dir / "left", dir);
+  make_directory(dir / "right", dir);
+  make_directory(dir / "disparity", dir);
+  if (!compact) make_directory(dir / "flow", dir);
   for (int t = 0; t < video.options().frames; ++t) {
     const SynthFrame frame = video.render(t);
     const std::string name = synth_frame_name(t);
     encode_image_file_atomic((dir / "left" / (name + ".png")).string(), "PNG", ".png", frame.left);
     encode_image_file_atomic((dir / "right" / (name + ".png")).string(), "PNG", ".png",
                              frame.right);
+    if (compact) {
+      write_png16_disparity((dir / "disparity" / (name + ".png")).string(), frame.disparity);
+      continue;
+    }
     write_pfm((dir / "disparity" / (name + ".pfm")).string(), frame.disparity);
     if (!frame.flow.empty()) write_flo((dir / "flow" / (name + ".flo")).string(), frame.flow);
   }
 }
 
-void write_contents(const fs::path& dir, const SyntheticVideo& video) {
-  write_frames(dir, video);
+void write_contents(const fs::path& dir, const SyntheticVideo& video, bool compact) {
+  write_frames(dir, video, compact);
   write_calibration_file(dir / "calibration.yaml", video);
   const std::string json = options_json(video.options(), video).dump(2) + "\n";
   write_binary_file_atomic((dir / "synth.json").string(), "JSON", json.data(), json.size());
@@ -133,7 +140,8 @@ void move_into_place(const fs::path& temporary, const fs::path& target) {
 
 }  // namespace
 
-void write_synthetic_video(const std::string& dir, const SynthOptions& options, bool force) {
+void write_synthetic_video(const std::string& dir, const SynthOptions& options, bool force,
+                           bool compact) {
   const SyntheticVideo video(options);
   const fs::path target = normalised(dir);
   check_target(target, force);
@@ -141,7 +149,7 @@ void write_synthetic_video(const std::string& dir, const SynthOptions& options, 
   const fs::path temporary = sibling(target, "tmp");
   make_directory(temporary, target);
   try {
-    write_contents(temporary, video);
+    write_contents(temporary, video, compact);
     move_into_place(temporary, target);
   } catch (...) {
     std::error_code ignored;

@@ -8,6 +8,8 @@
 //                                          image_size (stages/geometry/calibration.h)
 //   DIR/synth.json                         every option (units in the names), the focal length
 //                                          used and the frame names
+// With `compact` the ground truth is stored small enough to commit: disparity as KITTI PNG16
+// (DIR/disparity/NAME.png, value = round(256 d), so 1/512 px rounding) and no flow folder.
 // The same options give byte-identical files. Threading: one call renders with
 // cv::parallel_for_; concurrent calls must use different directories.
 #pragma once
@@ -23,6 +25,7 @@ namespace tistsl::stages {
 // anything is written), std::runtime_error naming DIR and the rule when DIR exists and is not an
 // empty directory (unless `force`, which replaces it), or when a file cannot be written; the
 // temporary directory is removed on failure.
-void write_synthetic_video(const std::string& dir, const SynthOptions& options, bool force);
+void write_synthetic_video(const std::string& dir, const SynthOptions& options, bool force,
+                           bool compact = false);
 
 }  // namespace tistsl::stages

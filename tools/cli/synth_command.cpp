@@ -10,7 +10,8 @@ namespace tistsl::tools {
 
 void run_synth(const SynthCommandOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  stages::write_synthetic_video(options.out, options.synth, options.force);
+  stages::write_synthetic_video(options.out, options.synth, options.force,
+                                options.compact);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const stages::SynthOptions& s = options.synth;
@@ -65,6 +66,8 @@ void add_synth_command(CLI::App& app) {
                    "share of the surface with flat texture, 0..1 (low_texture_fraction)")
       ->capture_default_str();
   command->add_flag("--force", options->force, "replace a non-empty output directory");
+  command->add_flag("--compact", options->compact,
+                    "disparity as KITTI PNG16 (1/256 px) and no flow, small enough to commit");
   command->callback([options] { run_synth(*options); });
 }
 

@@ -14,6 +14,7 @@ struct SynthCommandOptions {
   std::string out;             // output directory; must be absent or empty unless force
   stages::SynthOptions synth;  // the scene, camera and rendering parameters
   bool force = false;          // replace a non-empty output directory
+  bool compact = false;        // disparity as PNG16, no flow (small enough to commit)
 };
 
 // Registers the subcommand on `app`; its callback runs run_synth.

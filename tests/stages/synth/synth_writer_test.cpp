@@ -152,6 +152,21 @@ TEST(SynthWriter, DirectoryReaderReadsItBackWithGroundTruth) {
   EXPECT_NEAR(sequence->geometry()->baseline, 4.0, 1e-9);
 }
 
+TEST(SynthWriter, CompactStoresDisparityAsPng16WithoutFlow) {
+  const fs::path dir = fs::path(scratch_dir("synth_writer_compact")) / "video";
+  write_synthetic_video(dir.string(), tiny_options(), false, /*compact=*/true);
+  EXPECT_FALSE(fs::exists(dir / "flow"));
+  EXPECT_TRUE(fs::exists(dir / "disparity" / "frame_000000.png"));
+  const SequencePtr sequence = open_stereo_directory(dir.string());
+  const SynthFrame expected = SyntheticVideo(tiny_options()).render(1);
+  const StereoFrame frame = sequence->read(1);
+  EXPECT_TRUE(frame.flow.empty());
+  ASSERT_FALSE(frame.disparity.empty());
+  // round(256 d) / 256 is within half a step of d; the exact map is not a multiple of 1/256.
+  EXPECT_LE(cv::norm(frame.disparity, expected.disparity, cv::NORM_INF), 0.5 / 256 + 1e-6);
+  EXPECT_GT(cv::norm(frame.disparity, expected.disparity, cv::NORM_INF), 0.0);
+}
+
 TEST(SynthWriter, RefusesANonEmptyDirectoryUnlessForced) {
   const fs::path dir = scratch_dir("synth_writer_force");
   std::ofstream(dir / "keep.txt") << "user data";

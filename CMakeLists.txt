@@ -11,6 +11,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(TISTSL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(TISTSL_BUILD_FUZZERS "Build the libFuzzer targets of the file readers (clang only)" OFF)
 
 # LibTorch: Debian's CPU build by default; pass -DTorch_DIR=... for the official CUDA build.
 find_package(Torch REQUIRED)
@@ -33,4 +34,8 @@ if(TISTSL_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(TISTSL_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -9,12 +9,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 
 namespace tistsl::model {
 namespace {
@@ -188,24 +190,29 @@ std::map<std::string, std::string> parse_metadata(const std::string& path, const
   return metadata;
 }
 
-// Reads the 8-byte length and the JSON header; leaves `in` positioned at the data buffer.
-json read_header(const std::string& path, std::ifstream& in, std::uint64_t file_size,
+// Copies `size` bytes at `offset` of the input (a file or a buffer) to `dst`; false when the input
+// ends first or cannot be read.
+using ReadAt = std::function<bool(std::uint64_t offset, char* dst, std::uint64_t size)>;
+
+// Reads the 8-byte length and the JSON header of an input of `input_size` bytes.
+json read_header(const std::string& path, const ReadAt& read_at, std::uint64_t input_size,
                  std::uint64_t* header_size) {
-  if (file_size < 8) {
+  if (input_size < 8) {
     fail(path,
-         "file is " + std::to_string(file_size) + " bytes, shorter than the 8-byte header length");
+         "file is " + std::to_string(input_size) + " bytes, shorter than the 8-byte header length");
   }
   std::array<unsigned char, 8> raw{};
-  if (!in.read(reinterpret_cast<char*>(raw.data()), raw.size()))
+  if (!read_at(0, reinterpret_cast<char*>(raw.data()), raw.size())) {
     fail(path, "cannot read the header length");
+  }
   std::uint64_t n = 0;
   for (std::size_t i = 0; i < raw.size(); ++i) n |= static_cast<std::uint64_t>(raw[i]) << (8 * i);
-  if (n > file_size - 8) {
+  if (n > input_size - 8) {
     fail(path,
-         "header length " + std::to_string(n) + " exceeds file size " + std::to_string(file_size));
+         "header length " + std::to_string(n) + " exceeds file size " + std::to_string(input_size));
   }
   std::string text(n, '\0');
-  if (!in.read(text.data(), static_cast<std::streamsize>(n))) fail(path, "cannot read the header");
+  if (!read_at(8, text.data(), n)) fail(path, "cannot read the header");
   *header_size = n;
   try {
     json header = json::parse(text);
@@ -213,16 +220,18 @@ json read_header(const std::string& path, std::ifstream& in, std::uint64_t file_
     return header;
   } catch (const json::parse_error& e) {
     fail(path, "header is not valid JSON (error at byte " + std::to_string(e.byte) + ")");
+  } catch (const json::out_of_range&) {
+    // nlohmann::json reports a number beyond the double range (1e400) this way.
+    fail(path, "header is not valid JSON (number overflow)");
   }
 }
 
-torch::Tensor read_tensor(const std::string& path, std::ifstream& in, std::uint64_t data_start,
+torch::Tensor read_tensor(const std::string& path, const ReadAt& read_at, std::uint64_t data_start,
                           const Entry& e) {
   torch::Tensor t = torch::empty(e.shape, torch::TensorOptions().dtype(e.type));
-  const auto bytes = static_cast<std::streamsize>(e.end - e.begin);
+  const std::uint64_t bytes = e.end - e.begin;
   if (bytes == 0) return t;
-  in.seekg(static_cast<std::streamoff>(data_start + e.begin));
-  if (!in.read(static_cast<char*>(t.data_ptr()), bytes)) {
+  if (!read_at(data_start + e.begin, static_cast<char*>(t.data_ptr()), bytes)) {
     fail(path, "tensor '" + e.name + "': cannot read its " + std::to_string(bytes) + " bytes");
   }
   if (e.type == torch::kBool) {
@@ -234,6 +243,24 @@ torch::Tensor read_tensor(const std::string& path, std::ifstream& in, std::uint6
   return t;
 }
 
+// Parses the header and reads every tensor of an input of `input_size` bytes.
+SafetensorsFile read_input(const std::string& path, const ReadAt& read_at,
+                           std::uint64_t input_size) {
+  std::uint64_t header_size = 0;
+  const json header = read_header(path, read_at, input_size, &header_size);
+  const std::uint64_t data_start = 8 + header_size;
+  SafetensorsFile file;
+  for (const auto& [name, value] : header.items()) {
+    if (name == "__metadata__") {
+      file.metadata = parse_metadata(path, value);
+      continue;
+    }
+    const Entry e = EntryParser(path, name).parse(value, input_size - data_start);
+    file.tensors[name] = read_tensor(path, read_at, data_start, e);
+  }
+  return file;
+}
+
 }  // namespace
 
 SafetensorsFile read_safetensors(const std::string& path) {
@@ -243,19 +270,20 @@ SafetensorsFile read_safetensors(const std::string& path) {
   const std::uint64_t file_size = fs::file_size(path, ec);
   std::ifstream in(path, std::ios::binary);
   if (ec || !in) fail(path, "cannot open the file");
-  std::uint64_t header_size = 0;
-  const json header = read_header(path, in, file_size, &header_size);
-  const std::uint64_t data_start = 8 + header_size;
-  SafetensorsFile file;
-  for (const auto& [name, value] : header.items()) {
-    if (name == "__metadata__") {
-      file.metadata = parse_metadata(path, value);
-      continue;
-    }
-    const Entry e = EntryParser(path, name).parse(value, file_size - data_start);
-    file.tensors[name] = read_tensor(path, in, data_start, e);
-  }
-  return file;
+  const ReadAt read_at = [&in](std::uint64_t offset, char* dst, std::uint64_t size) {
+    in.seekg(static_cast<std::streamoff>(offset));
+    return static_cast<bool>(in.read(dst, static_cast<std::streamsize>(size)));
+  };
+  return read_input(path, read_at, file_size);
+}
+
+SafetensorsFile parse_safetensors(std::string_view bytes, const std::string& name) {
+  const ReadAt read_at = [bytes](std::uint64_t offset, char* dst, std::uint64_t size) {
+    if (offset > bytes.size() || size > bytes.size() - offset) return false;
+    std::memcpy(dst, bytes.data() + offset, size);
+    return true;
+  };
+  return read_input(name, read_at, bytes.size());
 }
 
 namespace {

@@ -7,6 +7,7 @@
 
 #include <map>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct SafetensorsFile {
 // shape or leave the data buffer) throws std::runtime_error with one line naming the file and the
 // rule; nothing is read outside the file.
 SafetensorsFile read_safetensors(const std::string& path);
+
+// The same as read_safetensors on the bytes of a safetensors file held in memory; `name` (the
+// file's path or any label) names the input in the errors, which are read_safetensors's.
+SafetensorsFile parse_safetensors(std::string_view bytes, const std::string& name);
 
 // Writes `tensors` (converted to CPU contiguous; names unique, not "__metadata__") and `metadata`
 // to `path` atomically: to `path` + ".tmp-<pid>", then renamed over `path`. Data is laid out

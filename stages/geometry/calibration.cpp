@@ -1,10 +1,13 @@
 #include "stages/geometry/calibration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "stages/io/binary_file.h"
 
@@ -13,6 +16,8 @@ namespace tistsl::stages {
 namespace {
 
 constexpr double kRectifiedTolerance = 1e-9;
+// Far above any calibration matrix (3x3, distortion up to 1x14); see check_matrix_node.
+constexpr int kMaxMatrixSide = 64;
 
 std::string shape_of(const cv::Mat& m) {
   return std::to_string(m.rows) + "x" + std::to_string(m.cols);
@@ -55,6 +60,22 @@ std::string calibration_problem(const StereoCalibration& c) {
   throw std::runtime_error("calibration '" + path + "': " + rule);
 }
 
+// OpenCV 4.6 allocates an `!!opencv-matrix` of the declared rows x cols before it compares them
+// with the data, and overflows a stack buffer on an `!!opencv-nd-matrix` with more than 32 sizes
+// (both found by tests/fuzz/fuzz_calibration), so only small 2-D matrices reach `node >> m`.
+void check_matrix_node(const cv::FileNode& node, const std::string& path, const std::string& key) {
+  if (!node.isMap() || !node["sizes"].empty()) {
+    fail(path, "key '" + key + "' is not a matrix (a map of rows, cols, dt and data)");
+  }
+  const cv::FileNode rows = node["rows"], cols = node["cols"];
+  if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 0 ||
+      static_cast<int>(rows) > kMaxMatrixSide || static_cast<int>(cols) < 0 ||
+      static_cast<int>(cols) > kMaxMatrixSide) {
+    fail(path,
+         "key '" + key + "' must declare rows and cols in 0.." + std::to_string(kMaxMatrixSide));
+  }
+}
+
 // Reads the first of `keys` that is present as a CV_64F matrix; empty when none is present.
 cv::Mat read_matrix(const cv::FileStorage& fs, const std::string& path,
                     std::initializer_list<const char*> keys, std::string& found) {
@@ -62,6 +83,7 @@ cv::Mat read_matrix(const cv::FileStorage& fs, const std::string& path,
     const cv::FileNode node = fs[key];
     if (node.empty()) continue;
     found = key;
+    check_matrix_node(node, path, found);
     cv::Mat m;
     try {
       node >> m;
@@ -108,18 +130,36 @@ void normalise_shapes(StereoCalibration& c, const std::string& path) {
   }
 }
 
-}  // namespace
-
-StereoCalibration read_calibration(const std::string& path) {
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) fail(path, "cannot open file");
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    fail(path, "cannot parse as OpenCV FileStorage YAML/XML: " + e.err);
+// OpenCV 4.6's YAML parser loops forever when a document ends before the file does (at a `...`
+// line, or at a line indented less than the first key) and the text after it starts with a lone
+// '-' (found by tests/fuzz/fuzz_calibration). A calibration file is one document whose keys start
+// in column 0, so any other layout is refused before OpenCV parses it. XML is not affected.
+void check_yaml_layout(const std::string& path) {
+  const std::vector<char> bytes = read_binary_file(path, "calibration");
+  const std::string_view text(bytes.data(), bytes.size());
+  const size_t first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos || text[first] == '<') return;
+  bool before_first_key = true;
+  for (size_t pos = 0; pos < text.size();) {
+    const size_t end = std::min(text.find('\n', pos), text.size());
+    const std::string_view line = text.substr(pos, end - pos);
+    pos = end + 1;
+    const size_t content = line.find_first_not_of(" \t\r");
+    if (content == std::string_view::npos || line[content] == '#' || line[0] == '%') continue;
+    if (line.substr(0, 3) == "...") fail(path, "a YAML document end '...' is not supported");
+    if (line.substr(0, 3) == "---") {
+      const size_t rest = line.find_first_not_of(" \t\r", 3);
+      if (rest != std::string_view::npos && line[rest] != '#')
+        fail(path, "'---' must stand alone on its line");
+      continue;
+    }
+    if (before_first_key && content != 0) fail(path, "the first key must start in column 0");
+    before_first_key = false;
   }
-  if (!fs.isOpened()) fail(path, "cannot parse as OpenCV FileStorage YAML/XML");
+}
+
+// The keys of an opened file, as read_calibration documents them.
+StereoCalibration read_keys(const cv::FileStorage& fs, const std::string& path) {
   StereoCalibration c;
   std::string key;
   const std::string shape_rule = " must be 3x3, got ";
@@ -135,6 +175,31 @@ StereoCalibration read_calibration(const std::string& path) {
   if (c.R.total() != 3 && c.R.size() != cv::Size(3, 3))
     fail(path, "key 'R' must be 3x3 (or a 3x1 rotation vector), got " + shape_of(c.R));
   c.image_size = read_image_size(fs, path);
+  return c;
+}
+
+}  // namespace
+
+StereoCalibration read_calibration(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) fail(path, "cannot open file");
+  const std::string cannot_parse = "cannot parse as OpenCV FileStorage YAML/XML";
+  check_yaml_layout(path);
+  cv::FileStorage fs;
+  StereoCalibration c;
+  // OpenCV's parser throws cv::Exception, and std::length_error for some malformed YAML
+  // (`a: {b: 1, :}`); looking a key up in a document that is not a map throws cv::Exception.
+  try {
+    fs.open(path, cv::FileStorage::READ);
+    if (!fs.isOpened()) fail(path, cannot_parse);
+    c = read_keys(fs, path);
+  } catch (const std::runtime_error&) {
+    throw;  // already one of ours
+  } catch (const cv::Exception& e) {
+    fail(path, cannot_parse + ": " + e.err);
+  } catch (const std::exception& e) {
+    fail(path, cannot_parse + ": " + e.what());
+  }
   normalise_shapes(c, path);
   c.source = path;
   const std::string problem = calibration_problem(c);

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 #include "stages/io/binary_file.h"
@@ -33,19 +34,23 @@ int32_t checked_side(const std::string& path, int32_t value, const char* name) {
 
 cv::Mat read_flo(const std::string& path) {
   const std::vector<char> bytes = read_binary_file(path, kFormat);
+  return parse_flo(std::string_view(bytes.data(), bytes.size()), path);
+}
+
+cv::Mat parse_flo(std::string_view bytes, const std::string& name) {
   if (bytes.size() < kHeaderBytes) {
-    fail(path, "header must be 12 bytes, file has " + std::to_string(bytes.size()));
+    fail(name, "header must be 12 bytes, file has " + std::to_string(bytes.size()));
   }
   if (load_little_endian<float>(bytes.data()) != kMagic) {
-    fail(path, "bad magic (expected float 202021.25, the bytes 'PIEH')");
+    fail(name, "bad magic (expected float 202021.25, the bytes 'PIEH')");
   }
-  const int32_t width = checked_side(path, load_little_endian<int32_t>(bytes.data() + 4), "width");
+  const int32_t width = checked_side(name, load_little_endian<int32_t>(bytes.data() + 4), "width");
   const int32_t height =
-      checked_side(path, load_little_endian<int32_t>(bytes.data() + 8), "height");
+      checked_side(name, load_little_endian<int32_t>(bytes.data() + 8), "height");
   const uint64_t expected = static_cast<uint64_t>(width) * static_cast<uint64_t>(height) * 8;
   const uint64_t found = bytes.size() - kHeaderBytes;
   if (found != expected) {
-    fail(path, "expected " + std::to_string(expected) + " data bytes for " + std::to_string(width) +
+    fail(name, "expected " + std::to_string(expected) + " data bytes for " + std::to_string(width) +
                    "x" + std::to_string(height) + ", found " + std::to_string(found) +
                    (found < expected ? " (truncated)" : " (trailing bytes)"));
   }

@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 
 namespace tistsl::stages {
 
@@ -15,6 +16,10 @@ namespace tistsl::stages {
 // std::runtime_error naming the file and the rule on a bad magic, a header shorter than 12 bytes,
 // sizes that are not positive or exceed 1e5 per side, truncated data or trailing bytes.
 cv::Mat read_flo(const std::string& path);
+
+// The same as read_flo on the bytes of a `.flo` file held in memory; `name` (the file's path or
+// any label) names the input in the errors, which are read_flo's.
+cv::Mat parse_flo(std::string_view bytes, const std::string& name);
 
 // Writes a CV_32FC2 (u, v) matrix as `.flo`, atomically (temporary file in the same directory,
 // then rename). Throws std::invalid_argument for another type or an empty matrix,

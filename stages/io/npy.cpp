@@ -6,6 +6,7 @@
 #include <cstring>
 #include <set>
 #include <stdexcept>
+#include <string_view>
 #include <utility>
 
 #include "stages/io/binary_file.h"
@@ -187,8 +188,7 @@ class HeaderParser {
 };
 
 // Returns the header text and sets `data_offset` to the first data byte.
-std::string header_text(const std::string& path, const std::vector<char>& bytes,
-                        size_t& data_offset) {
+std::string header_text(const std::string& path, std::string_view bytes, size_t& data_offset) {
   if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) != 0) {
     fail(path, "bad magic (expected '\\x93NUMPY')");
   }
@@ -249,18 +249,22 @@ int64_t NpyArray::element_count() const { return checked_product(shape); }
 
 NpyArray read_npy(const std::string& path) {
   const std::vector<char> bytes = read_binary_file(path, kFormat);
+  return parse_npy(std::string_view(bytes.data(), bytes.size()), path);
+}
+
+NpyArray parse_npy(std::string_view bytes, const std::string& name) {
   size_t data_offset = 0;
-  const Header header = HeaderParser(path, header_text(path, bytes, data_offset)).parse();
-  const Dtype& dtype = dtype_of_descr(path, header.descr);
+  const Header header = HeaderParser(name, header_text(name, bytes, data_offset)).parse();
+  const Dtype& dtype = dtype_of_descr(name, header.descr);
   if (header.fortran_order) {
-    fail(path, "fortran_order True is not supported (save np.ascontiguousarray(a) instead)");
+    fail(name, "fortran_order True is not supported (save np.ascontiguousarray(a) instead)");
   }
   const int64_t count = checked_product(header.shape);
-  if (count < 0) fail(path, "shape " + shape_repr(header.shape) + " is too large");
+  if (count < 0) fail(name, "shape " + shape_repr(header.shape) + " is too large");
   const uint64_t expected = static_cast<uint64_t>(count) * dtype.size;
   const uint64_t found = bytes.size() - data_offset;
   if (found != expected) {
-    fail(path, "expected " + std::to_string(expected) + " data bytes for shape " +
+    fail(name, "expected " + std::to_string(expected) + " data bytes for shape " +
                    shape_repr(header.shape) + " " + dtype.descr + ", found " +
                    std::to_string(found) +
                    (found < expected ? " (truncated)" : " (trailing bytes)"));

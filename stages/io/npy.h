@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace tistsl::stages {
@@ -28,6 +29,10 @@ struct NpyArray {
 // version, a malformed header, an unsupported dtype (big-endian ones named as such),
 // fortran_order True, truncated data or trailing bytes.
 NpyArray read_npy(const std::string& path);
+
+// The same as read_npy on the bytes of a .npy file held in memory; `name` (the file's path or any
+// label) names the input in the errors, which are read_npy's.
+NpyArray parse_npy(std::string_view bytes, const std::string& name);
 
 // Writes `array` as numpy.save would (version 1.0 unless the header needs 2.0), atomically
 // (temporary file in the same directory, then rename). Throws std::invalid_argument for an

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 #include "stages/io/binary_file.h"
@@ -38,7 +39,7 @@ struct Header {
 };
 
 // Returns the next whitespace-delimited token starting at `pos` and moves `pos` past it.
-std::string next_token(const std::vector<char>& bytes, size_t& pos) {
+std::string next_token(std::string_view bytes, size_t& pos) {
   while (pos < bytes.size() && is_space(bytes[pos])) ++pos;
   const size_t begin = pos;
   while (pos < bytes.size() && !is_space(bytes[pos])) ++pos;
@@ -71,7 +72,7 @@ double parse_scale(const std::string& path, const std::string& token) {
 
 // The header ends at the newline after the scale (trailing blanks allowed); without a newline,
 // exactly one whitespace byte ends it, as the format prescribes, so data bytes are never eaten.
-size_t end_of_header(const std::string& path, const std::vector<char>& bytes, size_t pos) {
+size_t end_of_header(const std::string& path, std::string_view bytes, size_t pos) {
   size_t probe = pos;
   while (probe < bytes.size() &&
          (bytes[probe] == ' ' || bytes[probe] == '\t' || bytes[probe] == '\r')) {
@@ -82,7 +83,7 @@ size_t end_of_header(const std::string& path, const std::vector<char>& bytes, si
   fail(path, "header must end with whitespace after the scale");
 }
 
-Header parse_header(const std::string& path, const std::vector<char>& bytes) {
+Header parse_header(const std::string& path, std::string_view bytes) {
   Header header;
   size_t pos = 0;
   const std::string magic = next_token(bytes, pos);
@@ -118,17 +119,21 @@ std::string encode(const cv::Mat& image) {
 
 cv::Mat read_pfm(const std::string& path) {
   const std::vector<char> bytes = read_binary_file(path, "PFM");
-  const Header header = parse_header(path, bytes);
+  return parse_pfm(std::string_view(bytes.data(), bytes.size()), path);
+}
+
+cv::Mat parse_pfm(std::string_view bytes, const std::string& name) {
+  const Header header = parse_header(name, bytes);
   const uint64_t row_bytes = static_cast<uint64_t>(header.width) * header.channels * 4;
   const uint64_t expected = row_bytes * static_cast<uint64_t>(header.height);
   const uint64_t found = bytes.size() - header.data_offset;
   if (found < expected) {
-    fail(path, "truncated data: expected " + std::to_string(expected) + " bytes for " +
+    fail(name, "truncated data: expected " + std::to_string(expected) + " bytes for " +
                    std::to_string(header.width) + "x" + std::to_string(header.height) + ", found " +
                    std::to_string(found));
   }
   if (found > expected) {
-    fail(path, "expected " + std::to_string(expected) + " data bytes, found " +
+    fail(name, "expected " + std::to_string(expected) + " data bytes, found " +
                    std::to_string(found) + " (trailing bytes)");
   }
   cv::Mat image(static_cast<int>(header.height), static_cast<int>(header.width),

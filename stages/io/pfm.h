@@ -2,11 +2,12 @@
 //
 // A PFM file is a three-line ASCII header (`Pf` or `PF`, `WIDTH HEIGHT`, `SCALE`) followed by
 // raw 32-bit floats, rows stored from the bottom of the image to the top. A negative scale means
-// little-endian data, a positive one big-endian. Both functions are thread-safe for distinct paths.
+// little-endian data, a positive one big-endian. All functions are thread-safe for distinct paths.
 #pragma once
 
 #include <opencv2/core.hpp>
 #include <string>
+#include <string_view>
 
 namespace tistsl::stages {
 
@@ -17,6 +18,10 @@ namespace tistsl::stages {
 // Throws std::runtime_error naming the file and the rule on a bad magic, missing or bad header
 // fields, sizes that are not positive or exceed 1e5 per side, or truncated data.
 cv::Mat read_pfm(const std::string& path);
+
+// The same as read_pfm on the bytes of a PFM file held in memory; `name` (the file's path or any
+// label) names the input in the errors, which are read_pfm's.
+cv::Mat parse_pfm(std::string_view bytes, const std::string& name);
 
 // Writes a CV_32FC1 or CV_32FC3 matrix (channels in RGB order, as read_pfm returns them) as a
 // little-endian PFM (scale -1, rows bottom to top). The file is written under a temporary name in

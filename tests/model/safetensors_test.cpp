@@ -124,6 +124,31 @@ TEST(Safetensors, ReadsUnpaddedHeaderWithOffsetsOutOfOrder) {
   EXPECT_TRUE(file.metadata.empty());
 }
 
+TEST(Safetensors, ParsesBytesInMemoryAsTheFileReaderDoes) {
+  const std::string path = tistsl::testing::scratch_dir("safetensors") + "/all.safetensors";
+  write_safetensors(path, every_dtype(), {{"epoch", "3"}});
+  const SafetensorsFile from_file = read_safetensors(path);
+  const SafetensorsFile from_bytes = parse_safetensors(read_bytes(path), "in-memory weights");
+  EXPECT_EQ(from_bytes.metadata, from_file.metadata);
+  ASSERT_EQ(from_bytes.tensors.size(), from_file.tensors.size());
+  for (const auto& [name, tensor] : from_file.tensors) {
+    EXPECT_TRUE(torch::equal(from_bytes.tensors.at(name), tensor)) << name;
+  }
+}
+
+TEST(Safetensors, ParseNamesTheInputAndStaysInsideTheBytes) {
+  const std::string header = R"({"w":{"dtype":"F32","shape":[4],"data_offsets":[0,16]}})";
+  const std::string bytes = little_endian_u64(header.size()) + header + std::string(8, '\0');
+  try {
+    parse_safetensors(bytes, "weights in memory");
+    ADD_FAILURE() << "a cut data buffer was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(),
+                 "safetensors 'weights in memory': tensor 'w': ends at byte 16 beyond the data "
+                 "buffer (8 bytes)");
+  }
+}
+
 TEST(Safetensors, ReadsSharedIgevFixture) {
   TISTSL_REQUIRE_SHARED(shared);
   const SafetensorsFile file =
@@ -154,6 +179,14 @@ TEST(Safetensors, RejectsHeaderLengthBeyondTheFile) {
 
 TEST(Safetensors, RejectsHeaderThatIsNotJson) {
   expect_read_error(write_raw("{garbage"), "header is not valid JSON");
+}
+
+// Found by fuzz_safetensors: nlohmann::json reports a number beyond the double range as
+// json::out_of_range, not json::parse_error, and that exception escaped the reader.
+TEST(Safetensors, RejectsHeaderNumberBeyondTheDoubleRange) {
+  expect_read_error(write_raw(R"({"w":1e400})"), "header is not valid JSON (number overflow");
+  const std::string bytes = little_endian_u64(11) + R"({"w":1e400})";
+  EXPECT_THROW(parse_safetensors(bytes, "fuzz.safetensors"), std::runtime_error);
 }
 
 TEST(Safetensors, RejectsHeaderThatIsNotAnObject) {

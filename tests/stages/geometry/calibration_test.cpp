@@ -2,9 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
+#include <future>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 
 #include "tests/stages/io/format_test_util.h"
 #include "tests/stages/video/synthetic_rig.h"
@@ -160,6 +165,66 @@ TEST(Calibration, RejectsNonRotationsNonFiniteValuesAndBadFiles) {
   expect_rejected([&] { read_calibration(path); }, path, "cannot parse");
   expect_rejected([&] { read_calibration(dir + "/absent.yaml"); }, dir + "/absent.yaml",
                   "cannot open file");
+}
+
+// Found by tests/fuzz/fuzz_calibration: OpenCV 4.6 overflows a stack buffer reading an n-d
+// matrix that declares more than 32 sizes (a segfault without sanitizers).
+TEST(Calibration, RejectsAnNdMatrixBeforeOpenCvReadsIt) {
+  const std::string path = scratch_dir("calibration") + "/c.yaml";
+  std::string sizes = "1";
+  for (int i = 1; i < 200; ++i) sizes += ", 1";
+  write_file(path, with("M1: !!opencv-matrix\n   rows: 3\n   cols: 3",
+                        "M1: !!opencv-nd-matrix\n   sizes: [ " + sizes + " ]"));
+  expect_rejected([&] { read_calibration(path); }, path, "key 'M1' is not a matrix");
+}
+
+// Found by tests/fuzz/fuzz_calibration: OpenCV allocates the declared rows x cols (here 24 GB)
+// before it compares them with the data.
+TEST(Calibration, RejectsAHugeDeclaredSizeBeforeAllocatingIt) {
+  const std::string path = scratch_dir("calibration") + "/c.yaml";
+  write_file(path, with("rows: 3\n   cols: 1\n   dt: d\n   data: [ -4.14",
+                        "rows: 3\n   cols: 1000000000\n   dt: d\n   data: [ -4.14"));
+  expect_rejected([&] { read_calibration(path); }, path,
+                  "key 'T' must declare rows and cols in 0..64");
+}
+
+// Found by tests/fuzz/fuzz_calibration (TISTSL_FUZZ_STRICT=1): OpenCV's exceptions escaped the
+// reader, std::length_error from its YAML parser and cv::Exception from a key lookup in a
+// document whose top level is a sequence.
+TEST(Calibration, RejectsTextOnWhichOpenCvThrowsWithOneLineNamingTheFile) {
+  const std::string path = scratch_dir("calibration") + "/c.yaml";
+  write_file(path, "%YAML:1.0\na: {b: 1, :}\n");
+  expect_rejected([&] { read_calibration(path); }, path, "cannot parse");
+  write_file(path, "%YAML:1.0\n- 1\n");
+  expect_rejected([&] { read_calibration(path); }, path, "cannot parse");
+}
+
+// read_calibration's error for `path`, or "timed out" when it does not return within 5 s (the
+// detached thread then spins until the test binary exits).
+std::string error_within_five_seconds(const std::string& path) {
+  auto result = std::make_shared<std::promise<std::string>>();
+  std::future<std::string> error = result->get_future();
+  std::thread([path, result] {
+    result->set_value(tistsl::testing::runtime_error_of([&] { read_calibration(path); }));
+  }).detach();
+  if (error.wait_for(std::chrono::seconds(5)) != std::future_status::ready) return "timed out";
+  return error.get();
+}
+
+// Found by tests/fuzz/fuzz_calibration: OpenCV 4.6's YAML parser never returns on these files.
+TEST(Calibration, RejectsYamlLayoutsOnWhichOpenCvLoopsForever) {
+  const std::string path = scratch_dir("calibration") + "/c.yaml";
+  const std::pair<const char*, const char*> cases[] = {
+      {"%YAML:1.0\n o:3\n0dv-\n", "the first key must start in column 0"},
+      {"%YAML:1.0\nM1: 1\n...\n-x\n", "a YAML document end '...' is not supported"},
+      {"%YAML:1.0\n--- a: 1\nabc-\n", "'---' must stand alone on its line"},
+  };
+  for (const auto& [text, rule] : cases) {
+    write_file(path, text);
+    const std::string error = error_within_five_seconds(path);
+    EXPECT_NE(error.find(rule), std::string::npos) << text << " -> " << error;
+    EXPECT_NE(error.find(path), std::string::npos) << error;
+  }
 }
 
 TEST(Calibration, WriteRejectsAnInvalidCalibrationAndLeavesNothing) {

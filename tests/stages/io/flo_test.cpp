@@ -66,6 +66,15 @@ TEST(Flo, ReadsHandWrittenFileRowMajor) {
   EXPECT_EQ(flow.at<cv::Vec2f>(1, 0), cv::Vec2f(5, 6));
 }
 
+TEST(Flo, ParsesBytesInMemoryAsTheFileReaderDoes) {
+  const std::string bytes = flo_bytes(202021.25f, 2, 1, {1.5f, -2.0f, 3.0f, 1e10f});
+  const std::string path = scratch_dir("flo") + "/same.flo";
+  write_file(path, bytes);
+  EXPECT_EQ(cv::norm(parse_flo(bytes, "in memory"), read_flo(path), cv::NORM_INF), 0.0);
+  expect_rejected([&] { parse_flo(bytes + "x", "flow in memory"); }, "FLO 'flow in memory'",
+                  "(trailing bytes)");
+}
+
 TEST(Flo, WriteOfRoiIsExactAndLeavesNoTemporaryFiles) {
   const std::string dir = scratch_dir("flo");
   const cv::Mat roi = flow_pattern(6, 8)(cv::Rect(1, 2, 5, 3));

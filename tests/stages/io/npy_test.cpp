@@ -142,6 +142,20 @@ TEST(Npy, ReadsOtherHeaderStyles) {
   EXPECT_EQ(array.data, (std::vector<char>{5, 6}));
 }
 
+TEST(Npy, ParsesBytesInMemoryAsTheFileReaderDoes) {
+  const std::string bytes =
+      v1_file("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 3), }", floats({1, 2, 3}));
+  const std::string path = scratch_dir("npy") + "/same.npy";
+  write_file(path, bytes);
+  const NpyArray from_bytes = parse_npy(bytes, "in memory");
+  const NpyArray from_file = read_npy(path);
+  EXPECT_EQ(from_bytes.shape, from_file.shape);
+  EXPECT_EQ(from_bytes.depth, from_file.depth);
+  EXPECT_EQ(from_bytes.data, from_file.data);
+  expect_rejected([&] { parse_npy(bytes.substr(0, 20), "array in memory"); },
+                  "NPY 'array in memory'", "truncated header");
+}
+
 TEST(Npy, WriteLeavesNoTemporaryFiles) {
   const std::string dir = scratch_dir("npy");
   write_npy(dir + "/a.npy", pattern(2, 2, CV_32FC1));

@@ -171,6 +171,20 @@ TEST(Pfm, KeepsInfinity) {
   EXPECT_EQ(read.at<float>(0, 2), 2.0f);
 }
 
+TEST(Pfm, ParsesBytesInMemoryAsTheFileReaderDoes) {
+  const std::string bytes = file_with("Pf \n3 2 \n1.0\n", {4, 5, 6, 1, 2, 3}, /*big_endian=*/true);
+  const std::string path = tistsl::testing::scratch_dir("pfm") + "/same.pfm";
+  write_bytes(path, bytes);
+  expect_equal(parse_pfm(bytes, "in memory"), read_pfm(path));
+  try {
+    parse_pfm(bytes.substr(0, bytes.size() - 1), "disparity in memory");
+    ADD_FAILURE() << "truncated bytes were accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(),
+                 "PFM 'disparity in memory': truncated data: expected 24 bytes for 3x2, found 23");
+  }
+}
+
 TEST(Pfm, RejectsMissingFile) {
   const std::string path = tistsl::testing::scratch_dir("pfm") + "/absent.pfm";
   expect_rejected(path, "cannot open");

@@ -14,19 +14,76 @@ add_library(tistsl_data
   io/ply.cpp
   # geometry/: depth, calibration, rectification
   geometry/depth.cpp
+  geometry/calibration.cpp
+  geometry/rectification.cpp
+  geometry/vertical_disparity.cpp
+  geometry/scared_depth.cpp
   # video/: stereo video directories and frames
+  video/image_sequence.cpp
+  video/video_sequence.cpp
+  video/ground_truth.cpp
+  video/stereo_directory.cpp
   # datasets/: dataset adapters
+  datasets/layout.cpp
+  datasets/dataset.cpp
+  datasets/file_pair_sequence.cpp
+  datasets/middlebury.cpp
+  datasets/kitti.cpp
+  datasets/scene_flow.cpp
+  datasets/hamlyn.cpp
+  datasets/scared.cpp
+  datasets/open_dataset.cpp
   # synth/: synthetic stereo video
+  synth/synth_options.cpp
+  synth/procedural_noise.cpp
+  synth/deforming_surface.cpp
+  synth/camera_path.cpp
+  synth/tissue_texture.cpp
+  synth/synthetic_video.cpp
+  synth/synth_writer.cpp
   # eval/: metrics and statistics
+  eval/disparity_metrics.cpp
+  eval/dynamic_stereo_metrics.cpp
+  eval/depth_metrics.cpp
+  eval/sequence_evaluator.cpp
+  eval/significance.cpp
+  eval/comparison.cpp
+  eval/pictures.cpp
+  eval/sequence_pictures.cpp
+  eval/results_text.cpp
+  eval/report.cpp
+  eval/eval_inputs.cpp
+  eval/folder_evaluation.cpp
+  # matchers/, post/: the LibTorch-free stages (SGBM, ST-CFM, depth, pictures, writers)
+  matchers/sgbm_matcher.cpp
+  matchers/st_cfm.cpp
+  post/post_stages.cpp
+  post/writers.cpp
+  # training/: sampling, augmentation, schedule, log, configuration (LibTorch-free)
+  training/training_rng.cpp
+  training/augmentation.cpp
+  training/training_data.cpp
+  training/one_cycle.cpp
+  training/training_log.cpp
+  training/train_config.cpp
 )
 target_include_directories(tistsl_data PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_data PUBLIC ${OpenCV_LIBS} PRIVATE nlohmann_json::nlohmann_json)
+# eval/significance.cpp: Boost.Math's header-only distributions (students_t, normal).
+find_package(Boost REQUIRED)
+target_link_libraries(tistsl_data PRIVATE Boost::headers)
 
 add_library(tistsl_stages
   image_tensor.cpp
   tis_matcher.cpp
   precision.cpp
   profiling/op_profiler.cpp
+  matchers/network_matcher.cpp
+  # training/: the trainer, its losses, checkpoints and the run loop
+  training/training_losses.cpp
+  training/trainer.cpp
+  training/checkpoint.cpp
+  training/train_run.cpp
 )
 target_include_directories(tistsl_stages PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_stages PUBLIC tistsl_model tistsl_data ${OpenCV_LIBS}

@@ -27,10 +27,55 @@ add_executable(tistsl_data_tests
   stages/io/real_data_test.cpp
   # geometry/
   stages/geometry/depth_test.cpp
+  stages/geometry/calibration_test.cpp
+  stages/geometry/rectification_test.cpp
+  stages/geometry/vertical_disparity_test.cpp
+  stages/geometry/scared_depth_test.cpp
   # video/
+  stages/video/image_sequence_test.cpp
+  stages/video/video_sequence_test.cpp
+  stages/video/stereo_directory_test.cpp
+  stages/video/stereo_directory_calibration_test.cpp
+  stages/video/real_video_test.cpp
   # datasets/
+  stages/datasets/dataset_test.cpp
+  stages/datasets/middlebury_test.cpp
+  stages/datasets/kitti_test.cpp
+  stages/datasets/scene_flow_test.cpp
+  stages/datasets/hamlyn_test.cpp
+  stages/datasets/scared_test.cpp
+  stages/datasets/open_dataset_test.cpp
+  stages/datasets/real_data_test.cpp
   # synth/
+  stages/synth/synthetic_video_test.cpp
+  stages/synth/deforming_surface_test.cpp
+  stages/synth/synth_writer_test.cpp
   # eval/
+  stages/eval/disparity_metrics_test.cpp
+  stages/eval/codd_fixture_test.cpp
+  stages/eval/dynamic_stereo_metrics_test.cpp
+  stages/eval/depth_metrics_test.cpp
+  stages/eval/sequence_evaluator_test.cpp
+  stages/eval/significance_test.cpp
+  stages/eval/comparison_test.cpp
+  stages/eval/pictures_test.cpp
+  stages/eval/sequence_pictures_test.cpp
+  stages/eval/results_text_test.cpp
+  stages/eval/report_test.cpp
+  stages/eval/eval_inputs_test.cpp
+  stages/eval/folder_evaluation_test.cpp
+  # matchers/, post/
+  stages/matchers/sgbm_matcher_test.cpp
+  stages/matchers/st_cfm_test.cpp
+  stages/post/post_stages_test.cpp
+  stages/post/writers_test.cpp
+  # training/
+  stages/training/training_rng_test.cpp
+  stages/training/augmentation_test.cpp
+  stages/training/training_data_test.cpp
+  stages/training/one_cycle_test.cpp
+  stages/training/training_log_test.cpp
+  stages/training/train_config_test.cpp
 )
 target_link_libraries(tistsl_data_tests PRIVATE tistsl_data tistsl_test_paths)
 gtest_discover_tests(tistsl_data_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 1200)
@@ -57,20 +102,44 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
 tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/precision_test.cpp
   stages/image_tensor_test.cpp
+  stages/matchers/network_matcher_test.cpp
+  stages/training/training_losses_test.cpp
+  stages/training/trainer_test.cpp
+  stages/training/checkpoint_test.cpp
 )
 
 tistsl_add_test_binary(tistsl_pipeline_tests tistsl_pipeline
   pipeline/thread_budget_test.cpp
   pipeline/memory_policy_test.cpp
+  pipeline/stage_registry_test.cpp
+  pipeline/inference_graph_test.cpp
+  pipeline/plugins_test.cpp
+  pipeline/fvp_streaming_test.cpp
 )
+# The plugin test loads the example plugin, and a library without the entry point, by path.
+add_dependencies(tistsl_pipeline_tests tistsl_temporal_median)
+target_compile_definitions(tistsl_pipeline_tests PRIVATE
+  TISTSL_TEMPORAL_MEDIAN_PLUGIN="$<TARGET_FILE:tistsl_temporal_median>"
+  TISTSL_LIBRARY_WITHOUT_ENTRY_POINT="$<TARGET_FILE:opencv_core>")
 
 tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/predict_command_test.cpp
   tools/bench_model_test.cpp
+  tools/infer_command_test.cpp
+  tools/stages_command_test.cpp
+  tools/bench_command_test.cpp
+  tools/rectify_command_test.cpp
+  tools/synth_command_test.cpp
+  tools/eval_command_test.cpp
+  tools/train_command_test.cpp
 )
 target_compile_definitions(tistsl_tools_tests PRIVATE TISTSL_EXECUTABLE="$<TARGET_FILE:tistsl>")
 target_link_libraries(tistsl_tools_tests PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(tistsl_tools_tests tistsl)
+# infer and stages tests load the example plugin.
+add_dependencies(tistsl_tools_tests tistsl_temporal_median)
+target_compile_definitions(tistsl_tools_tests PRIVATE
+  TISTSL_TEMPORAL_MEDIAN_PLUGIN="$<TARGET_FILE:tistsl_temporal_median>")
 
 find_package(Python3 COMPONENTS Interpreter)
 add_test(NAME ConvertIgevCheckpoint.RoundTrip

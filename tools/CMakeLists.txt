@@ -2,10 +2,19 @@
 add_library(tistsl_cli
   cli/predict_command.cpp
   cli/bench_model.cpp
+  cli/synth_command.cpp
+  cli/infer_command.cpp
+  cli/stages_command.cpp
+  cli/bench_command.cpp
+  cli/rectify_command.cpp
+  cli/eval_command.cpp
+  cli/train_command.cpp
 )
 target_include_directories(tistsl_cli PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)
 target_precompile_headers(tistsl_cli REUSE_FROM tistsl_model)
+# infer and bench find the embedded sample (data/sample_video) and ../shared from the source tree.
+target_compile_definitions(tistsl_cli PRIVATE TISTSL_SOURCE_DIR="${TISTSL_ROOT}")
 
 add_executable(tistsl main.cpp)
 target_link_libraries(tistsl PRIVATE tistsl_cli)

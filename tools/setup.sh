@@ -12,6 +12,7 @@ packages=(
   libgloo-dev             # headers the c10d Gloo backend needs
   libopencv-dev libtbb-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libboost-math-dev       # Boost.Math distributions for the significance tests (tistsl eval)
   python3-torch           # tools/convert_igev_checkpoint.py and its test
 )
 

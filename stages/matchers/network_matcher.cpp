@@ -1,0 +1,106 @@
+#include "stages/matchers/network_matcher.h"
+
+#include <torch/torch.h>
+
+#include <stdexcept>
+
+#include "model/weights.h"
+#include "stages/image_tensor.h"
+#include "stages/matchers/network_matcher_model.h"
+#include "stages/precision.h"
+#include "stages/tis_matcher.h"
+
+namespace tistsl::stages {
+
+namespace {
+
+class NetworkMatcher : public MatcherStage {
+ public:
+  NetworkMatcher(model::TisStereo network, const NetworkMatcherOptions& options,
+                 std::string summary)
+      : network_(std::move(network)),
+        options_(options),
+        device_(parse_device(options.device)),
+        precision_(parse_precision(options.precision)),
+        summary_(std::move(summary)) {
+    if (options.iters < 1) {
+      throw std::invalid_argument("--iters must be >= 1, got " + std::to_string(options.iters));
+    }
+    network_->eval();
+  }
+
+  Concurrency concurrency() const override { return Concurrency::kSerial; }
+  bool temporal() const override { return options_.temporal; }
+  void begin(const SequenceInfo&) override { reset(); }
+  void reset() override { state_ = model::TemporalState{}; }
+  std::string summary() const override { return summary_; }
+
+  cv::Mat process(const StereoFrame& frame) override {
+    if (frame.left.size() != frame.right.size()) {
+      throw std::invalid_argument("frame '" + frame.name + "': left and right differ in size");
+    }
+    c10::InferenceMode inference;
+    const PrecisionScope scope(precision_, device_);
+    const Padder padder(frame.left.rows, frame.left.cols, 32);
+    const torch::Tensor left = padder.pad(image_to_tensor(frame.left).to(device_));
+    const torch::Tensor right = padder.pad(image_to_tensor(frame.right).to(device_));
+    if (!options_.temporal) {
+      return disparity_to_mat(padder.unpad(network_->forward(left, right, options_.iters).final()));
+    }
+    model::FramePrediction prediction =
+        network_->forward_frame(left, right, state_.empty() ? nullptr : &state_, options_.iters);
+    state_ = std::move(prediction.state);
+    return disparity_to_mat(padder.unpad(prediction.prediction.final()));
+  }
+
+ private:
+  model::TisStereo network_;
+  NetworkMatcherOptions options_;
+  torch::Device device_;
+  Precision precision_;
+  std::string summary_;
+  model::TemporalState state_;
+};
+
+}  // namespace
+
+NetworkMatcherOptions network_matcher_options_from(const StageOptions& s) {
+  NetworkMatcherOptions o;
+  o.weights = s.get("weights");
+  o.random_weights = s.get_bool("random_weights", false);
+  o.preset = s.get("preset");
+  o.iters = s.get_int("iters", o.iters);
+  o.device = s.get("device", o.device);
+  o.precision = s.get("precision", o.precision);
+  const std::string mode = s.get("mode", "fvp");
+  if (mode != "ip" && mode != "fvp" && mode != "bidirectional") {
+    throw std::invalid_argument("--mode must be ip, fvp or bidirectional, got '" + mode + "'");
+  }
+  o.temporal = mode != "ip";
+  return o;
+}
+
+std::unique_ptr<MatcherStage> create_network_matcher(model::TisStereo network,
+                                                     const NetworkMatcherOptions& options,
+                                                     const std::string& summary) {
+  return std::make_unique<NetworkMatcher>(std::move(network), options, summary);
+}
+
+std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& o) {
+  parse_device(o.device);  // fail before loading anything
+  parse_precision(o.precision);
+  if (o.weights.empty() && !o.random_weights) {
+    throw std::invalid_argument("no weights given: pass --weights FILE (or --random-weights)");
+  }
+  const model::TisOptions architecture = !o.preset.empty()   ? model::TisOptions::preset(o.preset)
+                                         : o.weights.empty() ? model::TisOptions::official()
+                                                             : options_from_weights(o.weights);
+  model::TisStereo network(architecture);
+  const std::string summary = o.weights.empty()
+                                  ? "random weights (seeded): the output is not a real disparity"
+                                  : model::load_weights(*network, o.weights).summary;
+  network->to(parse_device(o.device));
+  return create_network_matcher(std::move(network), o, summary);
+}
+
+}  // namespace tistsl::stages

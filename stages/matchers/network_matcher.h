@@ -1,0 +1,36 @@
+// The TiS-TSL network as a matcher stage, in image (IP) or streaming forward (FVP) mode.
+//
+// This header is LibTorch-free; network_matcher_model.h builds the stage around a model object.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "stages/stage.h"
+
+namespace tistsl::stages {
+
+struct NetworkMatcherOptions {
+  std::string weights;             // safetensors file; empty only with random_weights
+  bool random_weights = false;     // smoke runs without a checkpoint (output is meaningless)
+  std::string preset;              // architecture; empty = inferred from the weights file
+  int64_t iters = 12;              // GRU iterations at inference (paper: 12)
+  std::string device = "cpu";      // "cpu" | "cuda" | "cuda:N"
+  std::string precision = "fp32";  // fp32 | bf16
+  bool temporal = true;  // FVP: each frame fuses the states of the frame before; false = IP
+};
+
+// Keys "weights", "random_weights", "preset", "iters", "device", "precision" and "mode"
+// (ip | fvp; "bidirectional" means fvp, the graph runs the backward branch). Throws
+// std::invalid_argument naming the key and the rule.
+NetworkMatcherOptions network_matcher_options_from(const StageOptions& options);
+
+// Loads the weights (or seeds random ones) on the device. The stage is kSerial: one model
+// instance runs one frame at a time and, temporal, carries the frame's TemporalState to the
+// next. process() pads as the official evaluation does (replicate to a multiple of 32), runs
+// under torch::InferenceMode at the chosen precision and crops back; reset() and begin() drop the
+// state. Throws as stages::TisMatcher does for bad options or weights.
+std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& options);
+
+}  // namespace tistsl::stages

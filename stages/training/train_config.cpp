@@ -1,0 +1,147 @@
+#include "stages/training/train_config.h"
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <stdexcept>
+
+namespace tistsl::stages {
+
+namespace {
+
+using nlohmann::json;
+
+void require(bool ok, const std::string& rule) {
+  if (!ok) throw std::invalid_argument(rule);
+}
+
+void validate_ablations(const TrainConfig& c, TrainingStage stage) {
+  if (stage == TrainingStage::kPretrain) {
+    require(!c.no_video && !c.no_fvp && !c.no_stcfm,
+            "--no-video, --no-fvp and --no-stcfm apply to --stage i2v or v2v, not pretrain");
+  } else if (stage == TrainingStage::kI2V) {
+    require(!c.no_stcfm, "--no-stcfm applies to --stage v2v (I2V has no ST-CFM)");
+    require(!(c.no_video && c.no_fvp), "--no-fvp changes the clip term that --no-video removes");
+  } else {
+    require(!c.no_video, "--no-video applies to --stage i2v (V2V trains on video only)");
+  }
+}
+
+}  // namespace
+
+TrainingStage parse_training_stage(const std::string& name) {
+  if (name == "pretrain") return TrainingStage::kPretrain;
+  if (name == "i2v") return TrainingStage::kI2V;
+  if (name == "v2v") return TrainingStage::kV2V;
+  throw std::invalid_argument("--stage must be pretrain, i2v or v2v, got '" + name + "'");
+}
+
+std::string stage_name(TrainingStage stage) {
+  switch (stage) {
+    case TrainingStage::kPretrain:
+      return "pretrain";
+    case TrainingStage::kI2V:
+      return "i2v";
+    case TrainingStage::kV2V:
+      return "v2v";
+  }
+  return "?";
+}
+
+void validate(const TrainConfig& c) {
+  const TrainingStage stage = parse_training_stage(c.stage);
+  require(!c.data.empty(), "--data names no folder");
+  require(!c.out.empty(), "--out (the run directory) is required");
+  require(c.steps >= 1, "--steps must be >= 1, got " + std::to_string(c.steps));
+  require(c.batch >= 1, "--batch must be >= 1, got " + std::to_string(c.batch));
+  require(stage == TrainingStage::kPretrain || c.no_video || c.clip >= 2,
+          "--clip must be >= 2 frames for video training, got " + std::to_string(c.clip));
+  require(c.crop_height >= 32 && c.crop_height % 32 == 0 && c.crop_width >= 32 &&
+              c.crop_width % 32 == 0,
+          "--crop must be HxW with positive multiples of 32, got " + std::to_string(c.crop_height) +
+              "x" + std::to_string(c.crop_width));
+  require(c.iters >= 1, "--iters must be >= 1, got " + std::to_string(c.iters));
+  require(std::isfinite(c.lr) && c.lr > 0, "--lr must be finite and > 0");
+  require(std::isfinite(c.weight_decay) && c.weight_decay >= 0, "weight decay must be >= 0");
+  require(c.momentum >= 0 && c.momentum <= 1,
+          "--momentum must be in [0, 1], got " + std::to_string(c.momentum));
+  require(std::isfinite(c.eps) && c.eps > 0, "--eps must be finite and > 0");
+  require(std::isfinite(c.tau) && c.tau >= 0, "--tau must be finite and >= 0");
+  require(c.threads >= 0, "--threads must be >= 0");
+  require(c.checkpoint_every >= 1, "--checkpoint-every must be >= 1");
+  require(c.log_every >= 1, "--log-every must be >= 1");
+  require(c.stop_after >= 0 && c.stop_after <= c.steps,
+          "--stop-after must be in [0, --steps], got " + std::to_string(c.stop_after));
+  validate_ablations(c, stage);
+}
+
+AugmentOptions augment_options(const TrainConfig& config) {
+  AugmentOptions options;
+  options.crop_height = config.crop_height;
+  options.crop_width = config.crop_width;
+  if (!config.augment) {
+    options.photometric = false;
+    options.min_scale_log2 = 0.0;
+    options.max_scale_log2 = 0.0;
+    options.stretch_probability = 0.0;
+    options.y_jitter = false;
+  }
+  return options;
+}
+
+void parse_crop(const std::string& text, TrainConfig& config) {
+  static const std::regex pattern(R"((\d{1,5})x(\d{1,5}))");
+  std::smatch match;
+  if (!std::regex_match(text, match, pattern)) {
+    throw std::invalid_argument("--crop must be HxW in pixels (e.g. 256x320), got '" + text + "'");
+  }
+  config.crop_height = std::stoi(match[1].str());
+  config.crop_width = std::stoi(match[2].str());
+}
+
+std::string training_identity_json(const TrainConfig& c) {
+  const json identity = {{"stage", c.stage},
+                         {"data", c.data},
+                         {"dataset", c.dataset},
+                         {"init", c.init},
+                         {"preset", c.preset},
+                         {"steps", c.steps},
+                         {"batch", c.batch},
+                         {"clip", c.clip},
+                         {"crop_height", c.crop_height},
+                         {"crop_width", c.crop_width},
+                         {"iters", c.iters},
+                         {"lr", c.lr},
+                         {"weight_decay", c.weight_decay},
+                         {"momentum", c.momentum},
+                         {"eps", c.eps},
+                         {"tau", c.tau},
+                         {"no_video", c.no_video},
+                         {"no_fvp", c.no_fvp},
+                         {"no_stcfm", c.no_stcfm},
+                         {"augment", c.augment},
+                         {"seed", c.seed}};
+  return identity.dump();
+}
+
+void check_resumable(const std::string& saved_identity, const TrainConfig& config,
+                     const std::string& checkpoint_path) {
+  json saved;
+  try {
+    saved = json::parse(saved_identity);
+  } catch (const json::exception&) {
+    throw std::runtime_error("checkpoint '" + checkpoint_path + "': its configuration is not JSON");
+  }
+  const json current = json::parse(training_identity_json(config));
+  for (const auto& [key, value] : current.items()) {
+    const auto it = saved.find(key);
+    if (it == saved.end() || *it != value) {
+      throw std::runtime_error("checkpoint '" + checkpoint_path + "': was written with " + key +
+                               " = " + (it == saved.end() ? "(absent)" : it->dump()) +
+                               ", this run has " + value.dump() +
+                               "; resume with the same settings");
+    }
+  }
+}
+
+}  // namespace tistsl::stages

@@ -1,0 +1,234 @@
+#include "stages/training/train_run.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "model/weights.h"
+#include "stages/io/binary_file.h"
+#include "stages/tis_matcher.h"
+#include "stages/training/checkpoint.h"
+#include "stages/training/trainer.h"
+#include "stages/training/training_data.h"
+#include "stages/training/training_log.h"
+
+namespace tistsl::stages {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+struct RunFiles {
+  std::string checkpoint, log, config, student, teacher, weights, plot;
+};
+
+RunFiles run_files(const std::string& out) {
+  const fs::path dir(out);
+  return {(dir / "checkpoint.safetensors").string(),
+          (dir / "train_log.jsonl").string(),
+          (dir / "train.json").string(),
+          (dir / "student.safetensors").string(),
+          (dir / "teacher.safetensors").string(),
+          (dir / "weights.safetensors").string(),
+          (dir / "train_curves.png").string()};
+}
+
+model::TisOptions architecture(const TrainConfig& config) {
+  if (!config.preset.empty()) return model::TisOptions::preset(config.preset);
+  if (!config.init.empty()) return options_from_weights(config.init);
+  return model::TisOptions::official();
+}
+
+model::TisStereo make_student(const TrainConfig& config, torch::Device device) {
+  torch::manual_seed(config.seed);  // the random initialisation of what --init does not cover
+  model::TisStereo student(architecture(config));
+  if (!config.init.empty()) model::load_weights(*student, config.init);
+  student->to(device);
+  return student;
+}
+
+void check_run_directory(const TrainConfig& config, const RunFiles& files) {
+  std::error_code error;
+  const bool has_checkpoint = fs::exists(files.checkpoint, error);
+  if (config.resume && !has_checkpoint) {
+    throw std::runtime_error("run directory '" + config.out + "': no checkpoint.safetensors to " +
+                             "--resume from");
+  }
+  if (!config.resume && has_checkpoint) {
+    throw std::runtime_error("run directory '" + config.out + "' already holds a checkpoint; " +
+                             "pass --resume to continue it or choose another --out");
+  }
+  fs::create_directories(config.out, error);
+  if (error) {
+    throw std::runtime_error("run directory '" + config.out + "': cannot create (" +
+                             error.message() + ")");
+  }
+}
+
+void check_data(const Dataset& dataset, const TrainingSampler& sampler, const Trainer& trainer,
+                const TrainConfig& config) {
+  const TrainerOptions& o = trainer.options();
+  if (o.stage != TrainingStage::kV2V && sampler.labelled_count() == 0) {
+    throw std::runtime_error("training data '" + dataset.root + "': no frame has ground-truth " +
+                             "disparity, which --stage " + config.stage + " needs");
+  }
+  const bool needs_clips =
+      o.stage == TrainingStage::kV2V || (o.stage == TrainingStage::kI2V && !o.no_video);
+  if (needs_clips && sampler.clip_count() == 0) {
+    throw std::runtime_error("training data '" + dataset.root + "': no sequence has " +
+                             std::to_string(config.clip) + " frames for --clip " +
+                             std::to_string(config.clip));
+  }
+}
+
+void write_config(const RunFiles& files, const TrainConfig& config, const Dataset& dataset,
+                  const model::TisOptions& options) {
+  nlohmann::json json = nlohmann::json::parse(training_identity_json(config));
+  json["data_summary"] = describe(dataset);
+  json["device"] = config.device;
+  json["threads"] = config.threads;
+  json["architecture"] = {{"hidden_dims", options.hidden_dims},
+                          {"n_gru_layers", options.n_gru_layers},
+                          {"max_disp", options.max_disp},
+                          {"corr_levels", options.corr_levels},
+                          {"corr_radius", options.corr_radius}};
+  const std::string text = json.dump(2) + "\n";
+  write_binary_file_atomic(files.config, "training config", text.data(), text.size());
+}
+
+std::string duration_text(double seconds) {
+  const long s = static_cast<long>(seconds + 0.5);
+  char text[32];
+  std::snprintf(text, sizeof(text), "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+  return text;
+}
+
+void print_progress(std::ostream& out, const StepRecord& r, int64_t last, double eta) {
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "step %lld/%lld  loss %.4f (image %.4f, video %.4f)  lr %.3g  %.2f pairs/s",
+                static_cast<long long>(r.step), static_cast<long long>(last), r.loss, r.image_loss,
+                r.video_loss, r.lr, r.pairs_per_second);
+  out << line;
+  if (r.confidence) out << "  W " << *r.confidence;
+  if (r.epe) out << "  epe " << *r.epe;
+  out << "  ETA " << duration_text(eta) << std::endl;
+}
+
+StepRecord record_of(const StepResult& result, int64_t step, double seconds) {
+  StepRecord r;
+  r.step = step;
+  r.loss = result.loss;
+  r.image_loss = result.image_loss;
+  r.video_loss = result.video_loss;
+  r.lr = result.lr;
+  r.confidence = result.confidence;
+  r.epe = result.epe;
+  r.grad_norm = result.grad_norm;
+  r.seconds = seconds;
+  r.pairs_per_second = seconds > 0 ? static_cast<double>(result.pairs) / seconds : 0.0;
+  return r;
+}
+
+void export_run(const RunFiles& files, Trainer& trainer, const TrainConfig& config) {
+  const std::map<std::string, std::string> extra{{"stage", config.stage},
+                                                 {"steps", std::to_string(config.steps)}};
+  export_weights(files.student, trainer.student(), extra);
+  if (trainer.has_teacher()) export_weights(files.teacher, trainer.teacher(), extra);
+  export_weights(files.weights, trainer.has_teacher() ? trainer.teacher() : trainer.student(),
+                 extra);
+}
+
+// Everything a run holds between its steps.
+struct Run {
+  const TrainConfig& config;
+  RunFiles files;
+  torch::Device device;
+  Trainer trainer;
+  TrainingRng rng;
+  Dataset dataset;
+  TrainingSampler sampler;
+  AugmentOptions augment;
+  std::size_t pairs_per_batch = 0;  // labelled pairs drawn per step
+  std::size_t clips_per_batch = 0;  // clips drawn per step
+};
+
+std::unique_ptr<Run> open_run(const TrainConfig& config) {
+  const RunFiles files = run_files(config.out);
+  check_run_directory(config, files);
+  const torch::Device device = parse_device(config.device);
+  Dataset dataset = open_training_data(config.data, config.dataset);
+  TrainingSampler sampler(dataset, static_cast<std::size_t>(config.clip));
+  auto run = std::unique_ptr<Run>(new Run{
+      config, files, device, Trainer(trainer_options(config, device), make_student(config, device)),
+      TrainingRng(config.seed), std::move(dataset), std::move(sampler), augment_options(config)});
+  if (config.resume) {
+    const LoadedCheckpoint checkpoint = read_checkpoint(files.checkpoint);
+    check_resumable(checkpoint.info.identity, config, files.checkpoint);
+    restore_checkpoint(checkpoint, run->trainer);
+    run->rng.set_state(checkpoint.info.rng_state);
+  }
+  check_data(run->dataset, run->sampler, run->trainer, config);
+  write_config(files, config, run->dataset, run->trainer.student()->options());
+  const TrainingStage stage = run->trainer.options().stage;
+  const auto batch = static_cast<std::size_t>(config.batch);
+  run->pairs_per_batch = stage == TrainingStage::kV2V ? 0 : batch;
+  run->clips_per_batch = stage == TrainingStage::kPretrain || config.no_video ? 0 : batch;
+  return run;
+}
+
+// Draws, augments and trains one step; returns its log record and the pairs it processed.
+StepRecord train_one_step(Run& run, int64_t& pairs) {
+  const auto start = Clock::now();
+  const TrainingBatch batch = make_batch(
+      draw_pairs(run.dataset, run.sampler, run.rng, run.pairs_per_batch, run.augment),
+      draw_clips(run.dataset, run.sampler, run.rng, run.clips_per_batch, run.augment), run.device);
+  const StepResult result = run.trainer.step(batch);
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  pairs += result.pairs;
+  return record_of(result, run.trainer.step_count(), seconds);
+}
+
+}  // namespace
+
+TrainSummary run_training(const TrainConfig& config, std::ostream& progress) {
+  validate(config);
+  const std::unique_ptr<Run> run = open_run(config);
+  Trainer& trainer = run->trainer;
+  TrainingLog log(run->files.log, trainer.step_count());
+  progress << "training " << config.stage << " on " << describe(run->dataset) << ", from step "
+           << trainer.step_count() << std::endl;
+  TrainSummary summary;
+  summary.first_step = trainer.step_count();
+  const int64_t stop = config.stop_after > 0 ? config.stop_after : config.steps;
+  int64_t pairs = 0;
+  while (trainer.step_count() < stop) {
+    const StepRecord record = train_one_step(*run, pairs);
+    log.append(record);
+    summary.seconds += record.seconds;
+    summary.final_loss = record.loss;
+    const int64_t step = record.step;
+    if (step % config.log_every == 0 || step == stop) {
+      const double per_step = summary.seconds / static_cast<double>(step - summary.first_step);
+      print_progress(progress, record, stop, per_step * static_cast<double>(stop - step));
+    }
+    if (step % config.checkpoint_every == 0 || step == stop) {
+      save_checkpoint(run->files.checkpoint, trainer,
+                      {training_identity_json(config), run->rng.state()});
+    }
+  }
+  summary.last_step = trainer.step_count();
+  summary.pairs_per_second = summary.seconds > 0 ? static_cast<double>(pairs) / summary.seconds : 0;
+  if (summary.last_step == config.steps) {
+    export_run(run->files, trainer, config);
+    summary.weights = run->files.weights;
+  }
+  write_training_plot(run->files.plot, log.records());
+  return summary;
+}
+
+}  // namespace tistsl::stages

@@ -1,0 +1,242 @@
+#include "stages/training/trainer.h"
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "model/ema.h"
+#include "stages/image_tensor.h"
+#include "stages/training/training_losses.h"
+
+namespace tistsl::stages {
+
+namespace {
+
+torch::Tensor stack_images(const std::vector<cv::Mat>& images, torch::Device device) {
+  std::vector<torch::Tensor> tensors;
+  for (const cv::Mat& image : images) tensors.push_back(image_to_tensor(image));
+  return torch::cat(tensors, 0).to(device);  // [B,3,H,W]
+}
+
+torch::Tensor stack_maps(const std::vector<cv::Mat>& maps, torch::Device device) {
+  std::vector<torch::Tensor> tensors;
+  for (const cv::Mat& map : maps) tensors.push_back(mat_to_disparity(map));
+  return torch::cat(tensors, 0).to(device);  // [B,1,H,W]
+}
+
+// views[b][t] -> [T,B,3,H,W]
+torch::Tensor stack_clip(const std::vector<const std::vector<cv::Mat>*>& views,
+                         torch::Device device) {
+  std::vector<torch::Tensor> frames;
+  for (std::size_t t = 0; t < views.front()->size(); ++t) {
+    std::vector<cv::Mat> batch;
+    for (const auto* clip : views) batch.push_back(clip->at(t));
+    frames.push_back(stack_images(batch, device));
+  }
+  return torch::stack(frames, 0);
+}
+
+torch::optim::AdamW make_optimizer(const TrainerOptions& options, model::TisStereo& student) {
+  return torch::optim::AdamW(student->parameters(), torch::optim::AdamWOptions(options.lr)
+                                                        .betas({0.9, 0.999})
+                                                        .eps(options.adam_eps)
+                                                        .weight_decay(options.weight_decay));
+}
+
+}  // namespace
+
+TrainerOptions trainer_options(const TrainConfig& config, torch::Device device) {
+  TrainerOptions options;
+  options.stage = parse_training_stage(config.stage);
+  options.iters = config.iters;
+  options.lr = config.lr;
+  options.steps = config.steps;
+  options.weight_decay = config.weight_decay;
+  options.momentum = config.momentum;
+  options.eps = config.eps;
+  options.tau = config.tau;
+  options.no_video = config.no_video;
+  options.no_fvp = config.no_fvp;
+  options.no_stcfm = config.no_stcfm;
+  options.device = device;
+  return options;
+}
+
+TrainingBatch make_batch(const std::vector<TrainingPair>& pairs,
+                         const std::vector<TrainingClip>& clips, torch::Device device) {
+  TrainingBatch batch;
+  if (!pairs.empty()) {
+    std::vector<cv::Mat> left, right, disparity, valid;
+    for (const TrainingPair& pair : pairs) {
+      left.push_back(pair.left);
+      right.push_back(pair.right);
+      disparity.push_back(pair.disparity);
+      valid.push_back(pair.valid);
+    }
+    batch.pairs = {stack_images(left, device), stack_images(right, device),
+                   stack_maps(disparity, device), stack_maps(valid, device)};
+  }
+  if (!clips.empty()) {
+    std::vector<const std::vector<cv::Mat>*> tl, tr, sl, sr;
+    for (const TrainingClip& clip : clips) {
+      tl.push_back(&clip.teacher_left);
+      tr.push_back(&clip.teacher_right);
+      sl.push_back(&clip.student_left);
+      sr.push_back(&clip.student_right);
+    }
+    batch.clips = {stack_clip(tl, device), stack_clip(tr, device), stack_clip(sl, device),
+                   stack_clip(sr, device)};
+  }
+  return batch;
+}
+
+Trainer::Trainer(const TrainerOptions& options, model::TisStereo student)
+    : options_(options),
+      student_(std::move(student)),
+      optimizer_(make_optimizer(options, student_)),
+      schedule_({options.lr, options.steps + 100}) {
+  if (options.iters < 1) throw std::invalid_argument("trainer iters must be >= 1");
+  if (options.grad_clip <= 0) throw std::invalid_argument("trainer grad_clip must be > 0");
+  loss_options_.max_disp = static_cast<double>(student_->options().max_disp);
+  student_->train();
+  student_->freeze_batchnorm2d();
+  if (options.stage == TrainingStage::kPretrain) return;
+  teacher_ = model::TisStereo(student_->options());
+  teacher_->to(options.device);
+  model::ema_update(*teacher_, *student_, 0.0);  // an exact copy
+  for (torch::Tensor& parameter : teacher_->parameters()) parameter.set_requires_grad(false);
+  teacher_->eval();
+}
+
+std::vector<torch::Tensor> Trainer::teacher_predict(const torch::Tensor& left,
+                                                    const torch::Tensor& right, model::Mode mode) {
+  if (!has_teacher()) throw std::logic_error("teacher_predict: pretraining has no teacher");
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> disparity;
+  for (const model::Prediction& prediction :
+       teacher_->forward_clip(left, right, mode, options_.iters, model::Outputs::kInference)) {
+    disparity.push_back(prediction.final());
+  }
+  return disparity;
+}
+
+TeacherTargets Trainer::i2v_targets(std::vector<torch::Tensor> teacher_ip) const {
+  TeacherTargets targets;
+  targets.disparity = std::move(teacher_ip);
+  return targets;
+}
+
+TeacherTargets Trainer::v2v_targets(std::vector<torch::Tensor> fvp,
+                                    const std::vector<torch::Tensor>& bvp) const {
+  TeacherTargets targets;
+  targets.disparity = std::move(fvp);
+  if (options_.no_stcfm) return targets;
+  if (bvp.size() != targets.disparity.size()) {
+    throw std::invalid_argument("v2v targets: " + std::to_string(targets.disparity.size()) +
+                                " FVP frames but " + std::to_string(bvp.size()) + " BVP frames");
+  }
+  torch::NoGradGuard no_grad;
+  double sum = 0.0;
+  double count = 0.0;
+  for (std::size_t t = 0; t < bvp.size(); ++t) {
+    targets.weight.push_back(
+        st_cfm_weight(targets.disparity[t], bvp[t], options_.eps, options_.tau));
+    sum += targets.weight.back().sum().item<double>();
+    count += static_cast<double>(targets.weight.back().numel());
+  }
+  targets.mean_confidence = sum / count;
+  return targets;
+}
+
+TeacherTargets Trainer::teacher_targets(const TrainingBatch& batch) {
+  if (!uses_clips()) return {};
+  const ClipBatch& clips = batch.clips;
+  if (options_.stage == TrainingStage::kI2V) {
+    return i2v_targets(
+        teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kImage));
+  }
+  std::vector<torch::Tensor> fvp =
+      teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kForward);
+  std::vector<torch::Tensor> bvp;
+  if (!options_.no_stcfm) {
+    bvp = teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kBackward);
+  }
+  return v2v_targets(std::move(fvp), bvp);
+}
+
+LossTerms Trainer::student_loss(const TrainingBatch& batch, const TeacherTargets& targets) {
+  const torch::Tensor zero = torch::zeros({}, torch::TensorOptions().device(options_.device));
+  LossTerms terms{zero, zero, zero, std::nullopt};
+  if (uses_pairs()) {
+    const PairBatch& pairs = batch.pairs;
+    const model::Prediction prediction =
+        student_->forward(pairs.left, pairs.right, options_.iters, model::Outputs::kTraining);
+    terms.image = model::sequence_loss(prediction, pairs.disparity, pairs.valid, loss_options_);
+    terms.epe = mean_end_point_error(prediction.final(), pairs.disparity, pairs.valid,
+                                     loss_options_.max_disp);
+  }
+  if (uses_clips()) {
+    const ClipBatch& clips = batch.clips;
+    const std::vector<model::Prediction> predictions =
+        student_->forward_clip(clips.student_left, clips.student_right, student_clip_mode(),
+                               options_.iters, model::Outputs::kTraining);
+    terms.video =
+        clip_distillation_loss(predictions, targets.disparity, targets.weight, loss_options_);
+  }
+  terms.total = terms.image + terms.video;
+  return terms;
+}
+
+StepResult Trainer::student_update(const TrainingBatch& batch, const TeacherTargets& targets) {
+  // Gradients start undefined every step (set_to_none), so a resumed run matches a continuous one.
+  std::vector<torch::Tensor> parameters = student_->parameters();
+  for (torch::Tensor& parameter : parameters) parameter.mutable_grad() = torch::Tensor();
+  const LossTerms terms = student_loss(batch, targets);
+  terms.total.backward();
+  if (gradient_hook) gradient_hook(parameters);
+  StepResult result;
+  result.grad_norm = torch::nn::utils::clip_grad_norm_(parameters, options_.grad_clip);
+  result.lr = schedule_.lr();
+  for (auto& group : optimizer_.param_groups()) {
+    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(result.lr);
+  }
+  optimizer_.step();
+  schedule_.step();
+  result.loss = terms.total.item<double>();
+  result.image_loss = terms.image.item<double>();
+  result.video_loss = terms.video.item<double>();
+  result.epe = terms.epe;
+  result.confidence = targets.mean_confidence;
+  const int64_t b = uses_pairs() ? batch.pairs.left.size(0) : batch.clips.student_left.size(1);
+  const int64_t t = uses_clips() ? batch.clips.student_left.size(0) : 0;
+  result.pairs = pairs_per_step(b, t);
+  return result;
+}
+
+void Trainer::update_teacher() {
+  if (has_teacher()) model::ema_update(*teacher_, *student_, options_.momentum);
+}
+
+StepResult Trainer::step(const TrainingBatch& batch) {
+  const TeacherTargets targets = teacher_targets(batch);
+  StepResult result = student_update(batch, targets);
+  update_teacher();
+  return result;
+}
+
+int64_t Trainer::pairs_per_step(int64_t batch, int64_t clip) const {
+  return (uses_pairs() ? batch : 0) + (uses_clips() ? batch * clip : 0);
+}
+
+model::Mode Trainer::student_clip_mode() const {
+  return options_.no_fvp ? model::Mode::kImage : model::Mode::kForward;
+}
+
+bool Trainer::uses_pairs() const { return options_.stage != TrainingStage::kV2V; }
+
+bool Trainer::uses_clips() const {
+  return options_.stage == TrainingStage::kV2V ||
+         (options_.stage == TrainingStage::kI2V && !options_.no_video);
+}
+
+}  // namespace tistsl::stages

@@ -1,0 +1,146 @@
+// One training step of each stage, split into the parts that a concurrent V2V graph and a
+// data-parallel wrapper need to call separately:
+//   teacher passes   teacher_predict(clip, kImage | kForward | kBackward)  (I2V: IP; V2V: FVP, BVP)
+//   targets          i2v_targets / v2v_targets (ST-CFM)                     from the passes'
+//   outputs student update   student_update(batch, targets): loss, backward, gradient_hook, clip,
+//   AdamW,
+//                    one-cycle step
+//   EMA              update_teacher()
+// step() runs them in that order. Pretraining has no teacher.
+//
+// The student trains as IGEV does: train() with BatchNorm2d frozen (freeze_bn). The teacher runs
+// in eval() mode under torch::NoGradGuard, so its passes never write to it: concurrent teacher
+// passes are safe with each other, but not with update_teacher(). Everything else is
+// single-threaded. Tensors live on the trainer's device.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "model/loss.h"
+#include "model/tis_stereo.h"
+#include "stages/training/augmentation.h"
+#include "stages/training/one_cycle.h"
+#include "stages/training/train_config.h"
+
+namespace tistsl::stages {
+
+struct TrainerOptions {
+  TrainingStage stage = TrainingStage::kPretrain;
+  int64_t iters = 22;          // GRU iterations of student and teacher passes
+  double lr = 2e-4;            // one-cycle peak learning rate
+  int64_t steps = 1000;        // training steps; the cycle is steps + 100 long (IGEV)
+  double weight_decay = 1e-5;  // AdamW (IGEV)
+  double adam_eps = 1e-8;      // AdamW (IGEV)
+  double grad_clip = 1.0;      // gradient-norm clip (IGEV)
+  double momentum = 0.999;     // EMA momentum of the teacher
+  double eps = 10.0;           // ST-CFM sharpness, 1/px
+  double tau = 1.0;            // ST-CFM threshold, px
+  bool no_video = false;       // I2V: no clip term
+  bool no_fvp = false;         // the student's clip term in IP mode
+  bool no_stcfm = false;       // V2V: W = 1 (and no BVP pass)
+  torch::Device device = torch::kCPU;
+};
+
+// TrainerOptions of a validated TrainConfig.
+TrainerOptions trainer_options(const TrainConfig& config, torch::Device device);
+
+// Labelled pairs: images [B,3,H,W] RGB 0..255, disparity and validity [B,1,H,W].
+struct PairBatch {
+  torch::Tensor left, right, disparity, valid;
+};
+
+// Clips [T,B,3,H,W] RGB 0..255: the teacher's clean views and the student's augmented ones.
+struct ClipBatch {
+  torch::Tensor teacher_left, teacher_right, student_left, student_right;
+};
+
+// What a step consumes; the parts the stage does not use stay undefined.
+struct TrainingBatch {
+  PairBatch pairs;  // pretrain, I2V
+  ClipBatch clips;  // I2V (unless no_video), V2V
+};
+
+// Augmented cv::Mat samples -> tensors on `device` (empty vectors -> undefined tensors).
+TrainingBatch make_batch(const std::vector<TrainingPair>& pairs,
+                         const std::vector<TrainingClip>& clips, torch::Device device);
+
+// The student's targets for the clip term: one disparity [B,1,H,W] per frame and, in V2V with
+// ST-CFM, one weight map per frame.
+struct TeacherTargets {
+  std::vector<torch::Tensor> disparity;
+  std::vector<torch::Tensor> weight;
+  std::optional<double> mean_confidence;  // mean of every W
+};
+
+// The student's loss and its terms (0-d tensors; image/video are zeros when absent).
+struct LossTerms {
+  torch::Tensor total, image, video;
+  std::optional<double> epe;  // student on the labelled pairs, px
+};
+
+struct StepResult {
+  double loss = 0, image_loss = 0, video_loss = 0;
+  double grad_norm = 0;  // before clipping
+  double lr = 0;         // the learning rate this step used
+  std::optional<double> confidence, epe;
+  int64_t pairs = 0;  // stereo pairs the student processed
+};
+
+class Trainer {
+ public:
+  // Takes the student (already initialised and on options.device); the teacher starts as its
+  // copy. Throws std::invalid_argument for bad options.
+  Trainer(const TrainerOptions& options, model::TisStereo student);
+
+  // The teacher's final disparity per frame of a clip [T,B,3,H,W], in `mode`.
+  std::vector<torch::Tensor> teacher_predict(const torch::Tensor& left, const torch::Tensor& right,
+                                             model::Mode mode);
+  // I2V: the teacher IP predictions are the pseudo labels.
+  TeacherTargets i2v_targets(std::vector<torch::Tensor> teacher_ip) const;
+  // V2V: teacher FVP as labels, W from FVP vs BVP (bvp ignored, W = 1, with no_stcfm).
+  TeacherTargets v2v_targets(std::vector<torch::Tensor> fvp,
+                             const std::vector<torch::Tensor>& bvp) const;
+  // The stage's teacher passes, one after the other, and their targets (empty for pretrain).
+  TeacherTargets teacher_targets(const TrainingBatch& batch);
+
+  // The student's forward passes and the stage's loss composition (no backward).
+  LossTerms student_loss(const TrainingBatch& batch, const TeacherTargets& targets);
+  // One optimizer step on the student from student_loss.
+  StepResult student_update(const TrainingBatch& batch, const TeacherTargets& targets);
+  // EMA of the student into the teacher (no-op without a teacher).
+  void update_teacher();
+  // teacher_targets, student_update, update_teacher.
+  StepResult step(const TrainingBatch& batch);
+
+  // Called after backward with the student's parameters, before clipping: the place for a
+  // data-parallel gradient all-reduce. Unset by default.
+  std::function<void(const std::vector<torch::Tensor>&)> gradient_hook;
+
+  const TrainerOptions& options() const { return options_; }
+  bool has_teacher() const { return !teacher_.is_empty(); }
+  model::TisStereo& student() { return student_; }
+  model::TisStereo& teacher() { return teacher_; }
+  torch::optim::AdamW& optimizer() { return optimizer_; }
+  OneCycleSchedule& schedule() { return schedule_; }
+  int64_t step_count() const { return schedule_.step_count(); }
+  // Stereo pairs the student processes per step for a batch of `batch` and clips of `clip`.
+  int64_t pairs_per_step(int64_t batch, int64_t clip) const;
+
+ private:
+  model::Mode student_clip_mode() const;
+  bool uses_pairs() const;
+  bool uses_clips() const;
+
+  TrainerOptions options_;
+  model::TisStereo student_;
+  model::TisStereo teacher_{nullptr};
+  torch::optim::AdamW optimizer_;
+  OneCycleSchedule schedule_;
+  model::SequenceLossOptions loss_options_;
+};
+
+}  // namespace tistsl::stages

@@ -1,0 +1,113 @@
+#include "stages/training/train_config.h"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace tistsl::stages {
+namespace {
+
+TrainConfig base(const std::string& stage) {
+  TrainConfig config;
+  config.stage = stage;
+  config.data = {"data"};
+  config.out = "run";
+  return config;
+}
+
+std::string error_of(const TrainConfig& config) {
+  try {
+    validate(config);
+  } catch (const std::invalid_argument& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(TrainConfig, DefaultsOfEveryStageAreValid) {
+  for (const char* stage : {"pretrain", "i2v", "v2v"}) EXPECT_EQ(error_of(base(stage)), "");
+  EXPECT_EQ(stage_name(parse_training_stage("v2v")), "v2v");
+  EXPECT_THROW(parse_training_stage("finetune"), std::invalid_argument);
+}
+
+TEST(TrainConfig, AblationSwitchesOnlyWhereTheyApply) {
+  TrainConfig c = base("pretrain");
+  c.no_fvp = true;
+  EXPECT_NE(error_of(c).find("not pretrain"), std::string::npos);
+  c = base("i2v");
+  c.no_stcfm = true;
+  EXPECT_NE(error_of(c).find("--no-stcfm applies to --stage v2v"), std::string::npos);
+  c = base("i2v");
+  c.no_video = true;
+  EXPECT_EQ(error_of(c), "");
+  c.no_fvp = true;
+  EXPECT_NE(error_of(c), "");
+  c = base("v2v");
+  c.no_video = true;
+  EXPECT_NE(error_of(c).find("--no-video applies to --stage i2v"), std::string::npos);
+  c = base("v2v");
+  c.no_fvp = true;
+  c.no_stcfm = true;
+  EXPECT_EQ(error_of(c), "");
+}
+
+TEST(TrainConfig, RejectsBadNumbers) {
+  const auto with = [](auto change) {
+    TrainConfig c = base("v2v");
+    change(c);
+    return error_of(c);
+  };
+  EXPECT_NE(with([](TrainConfig& c) { c.steps = 0; }).find("--steps"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.batch = 0; }).find("--batch"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.clip = 1; }).find("--clip"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.crop_width = 100; }).find("--crop"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.momentum = 1.5; }).find("--momentum"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.eps = 0; }).find("--eps"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.tau = -1; }).find("--tau"), std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.stop_after = 2000; }).find("--stop-after"),
+            std::string::npos);
+  EXPECT_NE(with([](TrainConfig& c) { c.out.clear(); }).find("--out"), std::string::npos);
+}
+
+TEST(TrainConfig, ParsesCrop) {
+  TrainConfig c;
+  parse_crop("64x96", c);
+  EXPECT_EQ(c.crop_height, 64);
+  EXPECT_EQ(c.crop_width, 96);
+  EXPECT_THROW(parse_crop("64", c), std::invalid_argument);
+  EXPECT_THROW(parse_crop("64x-96", c), std::invalid_argument);
+}
+
+TEST(TrainConfig, ResumeRefusesOtherSettings) {
+  const TrainConfig saved = base("i2v");
+  TrainConfig same = saved;
+  same.device = "cuda";  // not part of the identity
+  same.threads = 3;
+  same.stop_after = 10;
+  EXPECT_NO_THROW(check_resumable(training_identity_json(saved), same, "ck"));
+  TrainConfig other = saved;
+  other.batch = 2;
+  try {
+    check_resumable(training_identity_json(saved), other, "ck");
+    FAIL() << "a different batch was accepted";
+  } catch (const std::runtime_error& error) {
+    EXPECT_NE(std::string(error.what()).find("checkpoint 'ck': was written with batch = 4"),
+              std::string::npos)
+        << error.what();
+  }
+  EXPECT_THROW(check_resumable("not json", saved, "ck"), std::runtime_error);
+}
+
+TEST(TrainConfig, NoAugmentLeavesAPlainCrop) {
+  TrainConfig c = base("pretrain");
+  c.augment = false;
+  const AugmentOptions plain = augment_options(c);
+  EXPECT_FALSE(plain.photometric);
+  EXPECT_FALSE(plain.y_jitter);
+  EXPECT_EQ(plain.stretch_probability, 0.0);
+  EXPECT_TRUE(augment_options(base("pretrain")).photometric);
+}
+
+}  // namespace
+}  // namespace tistsl::stages

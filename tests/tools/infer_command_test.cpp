@@ -1,0 +1,174 @@
+// `tistsl infer` end to end: the real binary on small synthetic video directories.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+
+#include "stages/io/pfm.h"
+#include "stages/synth/synth_writer.h"
+#include "tests/test_paths.h"
+#include "tests/tools/tistsl_process.h"
+
+namespace tistsl::tools {
+namespace {
+
+namespace fs = std::filesystem;
+using tistsl::testing::CommandResult;
+using tistsl::testing::run_tistsl;
+
+// A synthetic video directory (left/ right/ disparity/ flow/ calibration.yaml), frames
+// frame_000000, frame_000001, ...
+std::string synthetic_directory(const std::string& name, int width, int height, int frames) {
+  const std::string dir = tistsl::testing::scratch_dir(name) + "/video";
+  stages::SynthOptions options;
+  options.width = width;
+  options.height = height;
+  options.frames = frames;
+  stages::write_synthetic_video(dir, options, /*force=*/false);
+  return dir;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// Mean |estimate - truth| over pixels known in both, and the share of known truth estimated.
+std::pair<double, double> epe_and_density(const cv::Mat& estimate, const cv::Mat& truth) {
+  double sum = 0;
+  int known = 0, both = 0;
+  for (int y = 0; y < truth.rows; ++y) {
+    for (int x = 0; x < truth.cols; ++x) {
+      const float gt = truth.at<float>(y, x), d = estimate.at<float>(y, x);
+      if (gt <= 0) continue;
+      ++known;
+      if (d <= 0) continue;
+      ++both;
+      sum += std::abs(d - gt);
+    }
+  }
+  return {both ? sum / both : 1e9, known ? static_cast<double>(both) / known : 0.0};
+}
+
+TEST(InferCommand, SgbmWritesOutputsNamedAfterTheInputFrames) {
+  const std::string video = synthetic_directory("infer_sgbm", 192, 144, 3);
+  const std::string out = fs::path(video).parent_path().string() + "/run";
+  const CommandResult run = run_tistsl("infer " + video + " --matcher sgbm --out " + out +
+                                       " --ply --set sgbm.num_disparities=32 --threads 2");
+  ASSERT_EQ(run.status, 0) << run.output;
+  for (int i = 0; i < 3; ++i) {
+    const std::string name = "frame_00000" + std::to_string(i);
+    for (const std::string& file : {"disparity/" + name + ".pfm", "depth/" + name + ".pfm",
+                                    "vis/" + name + ".png", "pointcloud/" + name + ".ply"}) {
+      EXPECT_TRUE(fs::is_regular_file(out + "/" + file)) << file;
+    }
+    const auto [epe, density] =
+        epe_and_density(stages::read_pfm(out + "/disparity/" + name + ".pfm"),
+                        stages::read_pfm(video + "/disparity/" + name + ".pfm"));
+    std::cout << name << ": SGBM EPE " << epe << " px over " << 100 * density << "% of pixels\n";
+    EXPECT_LT(epe, 1.0);
+    EXPECT_GT(density, 0.6);
+  }
+  EXPECT_TRUE(fs::is_regular_file(out + "/vis/video.mp4"));
+  EXPECT_FALSE(fs::exists(out + "/confidence"));  // online mode has no confidence
+  const nlohmann::json report = read_json(out + "/run.json");
+  EXPECT_EQ(report.at("matcher").at("name"), "sgbm");
+  EXPECT_EQ(report.at("input").at("frames"),
+            (nlohmann::json{"frame_000000", "frame_000001", "frame_000002"}));
+  EXPECT_GT(report.at("calibration").at("focal_px").get<double>(), 0.0);
+  EXPECT_EQ(report.at("timings").at("frames"), 3);
+  EXPECT_FALSE(report.at("timings").at("stages").empty());
+  EXPECT_EQ(report.at("graph").at("threads"), 2);
+  // The frames carry ground truth: infer scores itself (CODD protocol, holes count as errors).
+  const nlohmann::json& truth = report.at("ground_truth");
+  EXPECT_EQ(truth.at("frames"), 3);
+  EXPECT_LT(truth.at("epe_px").get<double>(), 3.0);
+  EXPECT_GT(truth.at("estimated_pct").get<double>(), 60.0);
+  EXPECT_NE(run.output.find("ground truth (3 frames): EPE "), std::string::npos) << run.output;
+}
+
+TEST(InferCommand, BidirectionalNetworkWritesConfidence) {
+  const std::string video = synthetic_directory("infer_bidirectional", 64, 64, 3);
+  const std::string out = fs::path(video).parent_path().string() + "/run";
+  const CommandResult run =
+      run_tistsl("infer " + video + " --random-weights --preset small --iters 1 --mode " +
+                 "bidirectional --window 2 --no-video --out " + out + " --threads 2");
+  ASSERT_EQ(run.status, 0) << run.output;
+  for (int i = 0; i < 3; ++i) {
+    const std::string name = "frame_00000" + std::to_string(i);
+    const cv::Mat confidence =
+        cv::imread(out + "/confidence/" + name + ".png", cv::IMREAD_UNCHANGED);
+    EXPECT_EQ(confidence.type(), CV_16UC1) << name;
+    EXPECT_EQ(cv::imread(out + "/vis/" + name + ".png").cols, 3 * 64) << name;  // 3 panels
+  }
+  const nlohmann::json report = read_json(out + "/run.json");
+  EXPECT_EQ(report.at("matcher").at("mode"), "bidirectional");
+  EXPECT_EQ(report.at("graph").at("torch_threads"), 1);  // two branches share 2 threads
+}
+
+TEST(InferCommand, RunsAPluginStage) {
+  const std::string video = synthetic_directory("infer_plugin", 96, 64, 3);
+  const std::string out = fs::path(video).parent_path().string() + "/run";
+  const CommandResult run =
+      run_tistsl("infer " + video + " --matcher sgbm --set sgbm.num_disparities=16 --plugin " +
+                 TISTSL_TEMPORAL_MEDIAN_PLUGIN + " --post temporal_median --no-vis --no-video " +
+                 "--out " + out);
+  ASSERT_EQ(run.status, 0) << run.output;
+  const nlohmann::json post = read_json(out + "/run.json").at("stages").at("post");
+  EXPECT_EQ(post.at(0), "temporal_median");
+  EXPECT_FALSE(fs::exists(out + "/vis"));
+}
+
+// Runs each case and expects one line "error: ..." holding its message, a non-zero status and
+// no run.json in the case's output directory.
+void expect_errors(const std::vector<std::pair<std::string, std::string>>& cases,
+                   const std::string& out) {
+  for (const auto& [arguments, message] : cases) {
+    const CommandResult run = run_tistsl(arguments + " --out " + out);
+    EXPECT_NE(run.status, 0) << arguments;
+    EXPECT_EQ(run.output.rfind("error: ", 0), 0u) << run.output;
+    EXPECT_NE(run.output.find(message), std::string::npos) << run.output;
+    EXPECT_EQ(std::count(run.output.begin(), run.output.end(), '\n'), 1) << run.output;
+    EXPECT_FALSE(fs::exists(out + "/run.json")) << arguments;
+  }
+}
+
+TEST(InferCommand, BadInputsPrintOneErrorLine) {
+  const std::string video = synthetic_directory("infer_errors", 64, 64, 2);
+  expect_errors({{"infer /nonexistent/video", "'/nonexistent/video'"},
+                 {"infer " + video + " --matcher raft", "unknown matcher 'raft'"},
+                 {"infer " + video + " --matcher tis", "no weights given"}},
+                tistsl::testing::scratch_dir("infer_errors"));
+}
+
+TEST(InferCommand, BadOptionsPrintOneErrorLine) {
+  const std::string video = synthetic_directory("infer_options", 64, 64, 2);
+  expect_errors(
+      {{"infer " + video + " --matcher sgbm --mode bidirectional", "needs a temporal matcher"},
+       {"infer " + video + " --mode sideways", "--mode must be ip, fvp or bidirectional"},
+       {"infer " + video + " --set novalue", "--set expects KEY=VALUE"}},
+      tistsl::testing::scratch_dir("infer_options"));
+}
+
+TEST(InferCommand, WithoutInputRunsTheEmbeddedSample) {
+  const std::string sample = tistsl::testing::source_dir() + "/data/sample_video";
+  const std::string out = tistsl::testing::scratch_dir("infer_sample");
+  const CommandResult run = run_tistsl("infer --matcher sgbm --no-video --out " + out);
+  if (!fs::is_directory(sample)) {
+    EXPECT_NE(run.status, 0);
+    EXPECT_NE(run.output.find("embedded sample '" + sample + "' is missing"), std::string::npos)
+        << run.output;
+    return;
+  }
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_TRUE(fs::is_regular_file(out + "/run.json"));
+}
+
+}  // namespace
+}  // namespace tistsl::tools

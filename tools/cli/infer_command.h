@@ -1,0 +1,60 @@
+// `tistsl infer [INPUT] --out DIR`: disparity (and depth, confidence, pictures, video, point
+// clouds, run.json) for every frame of a stereo video, through the online (ip | fvp) or the
+// offline bidirectional graph (pipeline/inference_graph.h).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pipeline/stage_registry.h"
+
+namespace tistsl::tools {
+
+// The embedded sample run when INPUT is omitted: data/sample_video/ in the source tree.
+std::string sample_video_dir();
+
+struct InferOptions {
+  std::string input;                    // video directory / dataset root; empty = the sample
+  std::string source = "directory";     // source stage: directory | dataset | synthetic | plugin
+  std::string out = "tistsl_out";       // run directory
+  std::string matcher = "auto";         // tis | sgbm | plugin; auto: tis with weights, else sgbm
+  std::string weights;                  // safetensors checkpoint (tis)
+  bool random_weights = false;          // tis smoke run with seeded random weights
+  std::string preset;                   // tis architecture; default: read from the weights
+  std::string mode = "fvp";             // ip | fvp | bidirectional
+  int64_t iters = 12;                   // GRU iterations (paper: 12 at inference)
+  std::string precision = "fp32";       // fp32 | bf16
+  std::string device = "cpu";           // cpu | cuda | cuda:N
+  int threads = 0;                      // 0 = every core
+  std::vector<std::string> plugins;     // shared libraries loaded before stages are resolved
+  std::vector<std::string> transforms;  // frame transform stages, in order
+  std::vector<std::string> post;        // extra post-process stages, before depth and colour
+  std::vector<std::string> settings;    // KEY=VALUE stage options (e.g. sgbm.block_size=7)
+  std::size_t first = 0;                // first frame
+  std::size_t last = 0;                 // one past the last frame; 0 = the end
+  std::size_t stride = 1;               // every stride-th frame
+  std::string layout = "none";          // stacked video: top-bottom | side-by-side
+  std::string calibration;              // calibration file (else calibration.yaml in INPUT)
+  bool no_rectify = false;              // ignore the calibration's rectification
+  std::size_t window = 4;               // bidirectional: frames per window (paper: 4)
+  std::size_t max_in_flight = 0;        // frames in flight; 0 = 4 online, 2 * window offline
+  double eps = 10.0;                    // ST-CFM sharpness, 1/px (paper: 10)
+  double tau = 1.0;                     // ST-CFM threshold, px (paper: 1)
+  bool png16 = false;                   // also disparity/NAME.png (KITTI PNG16)
+  bool ply = false;                     // pointcloud/NAME.ply
+  bool no_vis = false;                  // no vis/NAME.png
+  bool no_video = false;                // no vis/video.mp4
+  double fps = 10.0;                    // video frame rate
+};
+
+// Registers `infer` on `app`; the registry must outlive the parse.
+void add_infer_command(CLI::App& app, pipeline::StageRegistry& registry);
+
+// Throws std::exception with one line naming the input and the rule; leaves no half-written
+// file under a final name (run.json is written last, only on success).
+void run_infer(const InferOptions& options, pipeline::StageRegistry& registry);
+
+}  // namespace tistsl::tools

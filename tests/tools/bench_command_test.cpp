@@ -30,6 +30,8 @@ TEST(BenchCommand, ReportsPerStageLatencyFpsAndPeakMemoryAsJson) {
             j.at("matcher_only").at("median_s").get<double>());
   EXPECT_GT(j.at("pipeline").at("fps").get<double>(), 0.0);
   EXPECT_GT(j.at("peak_rss_mb").get<double>(), 10.0);
+  const double busy = j.at("matcher_busy_in_pipeline").get<double>();
+  EXPECT_GT(busy, 0.0);
   bool matcher_timed = false;
   for (const auto& stage : j.at("pipeline").at("stages")) {
     EXPECT_EQ(stage.at("calls"), 3) << stage;

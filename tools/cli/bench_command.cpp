@@ -105,6 +105,40 @@ std::vector<double> time_matcher(stages::MatcherStage& matcher, stages::StereoSe
   return seconds;
 }
 
+// Everything the benchmark reports. matcher_busy_in_pipeline = the matcher's seconds inside the
+// pipeline / the pipeline's wall time: 1 for a serial matcher means every other stage was hidden
+// behind it, whatever the load of the machine did to the two phases.
+nlohmann::json bench_json(const BenchOptions& o, const std::string& input,
+                          stages::StereoSequence& sequence, const stages::MatcherStage& matcher,
+                          const std::string& matcher_name, const std::vector<double>& seconds,
+                          const pipeline::RunReport& report, int threads) {
+  const pipeline::StageTiming matcher_only{matcher_name, "matcher", seconds};
+  const double matcher_fps = seconds.size() / matcher_only.total();
+  double busy = 0.0;
+  for (const pipeline::StageTiming& t : report.stages) {
+    if (t.kind == "matcher") busy += t.total();
+  }
+  return {
+      {"input", input.empty() ? "synthetic" : input},
+      {"width", sequence.image_size().width},
+      {"height", sequence.image_size().height},
+      {"matcher", matcher_name},
+      {"summary", matcher.summary()},
+      {"mode", matcher.temporal() ? o.mode : "ip"},
+      {"iters", o.iters},
+      {"precision", o.precision},
+      {"device", o.device},
+      {"threads", threads},
+      {"frames", report.frames},
+      {"warmup", o.warmup},
+      {"matcher_only",
+       {{"fps", matcher_fps}, {"median_s", matcher_only.median()}, {"p90_s", matcher_only.p90()}}},
+      {"pipeline", pipeline::report_json(report)},
+      {"pipeline_to_matcher", report.fps() / matcher_fps},
+      {"matcher_busy_in_pipeline", report.seconds > 0.0 ? busy / report.seconds : 0.0},
+      {"peak_rss_mb", peak_rss_mb()}};
+}
+
 void print_table(const nlohmann::json& j) {
   const auto line = [](const std::string& key, const std::string& value) {
     std::cout << std::left << std::setw(22) << key << value << "\n";
@@ -118,6 +152,7 @@ void print_table(const nlohmann::json& j) {
   line("matcher-only fps", j["matcher_only"]["fps"].dump());
   line("pipeline fps", j["pipeline"]["fps"].dump());
   line("pipeline / matcher", j["pipeline_to_matcher"].dump());
+  line("matcher busy", j["matcher_busy_in_pipeline"].dump() + " of the pipeline's wall time");
   line("peak memory MiB", j["peak_rss_mb"].dump());
   std::cout << std::left << std::setw(24) << "stage" << std::setw(14) << "kind" << std::setw(8)
             << "calls" << std::setw(14) << "median_s"
@@ -167,26 +202,8 @@ void run_bench(const BenchOptions& o, pipeline::StageRegistry& registry) {
   sequence = open();  // the pipeline decodes its frames itself
   const pipeline::RunReport report = pipeline::run_online(*sequence, stages, plan.graph);
   if (scratch) fs::remove_all(out);
-  pipeline::StageTiming matcher_only{plan.matcher, "matcher", matcher_seconds};
-  const double matcher_fps = matcher_seconds.size() / matcher_only.total();
-  nlohmann::json j = {
-      {"input", input.empty() ? "synthetic" : input},
-      {"width", sequence->image_size().width},
-      {"height", sequence->image_size().height},
-      {"matcher", plan.matcher},
-      {"summary", stages.matcher.stage->summary()},
-      {"mode", stages.matcher.stage->temporal() ? o.mode : "ip"},
-      {"iters", o.iters},
-      {"precision", o.precision},
-      {"device", o.device},
-      {"threads", budget.threads()},
-      {"frames", report.frames},
-      {"warmup", o.warmup},
-      {"matcher_only",
-       {{"fps", matcher_fps}, {"median_s", matcher_only.median()}, {"p90_s", matcher_only.p90()}}},
-      {"pipeline", pipeline::report_json(report)},
-      {"pipeline_to_matcher", report.fps() / matcher_fps},
-      {"peak_rss_mb", peak_rss_mb()}};
+  const nlohmann::json j = bench_json(o, input, *sequence, *stages.matcher.stage, plan.matcher,
+                                      matcher_seconds, report, budget.threads());
   if (o.json) {
     std::cout << j.dump() << "\n";
   } else {

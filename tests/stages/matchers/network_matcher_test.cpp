@@ -37,7 +37,7 @@ TEST(NetworkMatcher, ResetStartsANewStream) {
   auto streaming = create_network_matcher(perturbed_small_model(), options);
   EXPECT_TRUE(streaming->temporal());
   EXPECT_EQ(streaming->concurrency(), Concurrency::kSerial);
-  const StereoFrame a = random_frame(64, 96, 0), b = random_frame(64, 96, 1);
+  const StereoFrame a = random_frame(32, 64, 0), b = random_frame(32, 64, 1);
   streaming->begin(SequenceInfo{});
   streaming->process(a);
   const cv::Mat fused = streaming->process(b);
@@ -56,9 +56,9 @@ TEST(NetworkMatcher, PadsOddSizesAndCropsBack) {
   options.temporal = false;
   auto matcher = create_network_matcher(options);
   EXPECT_NE(matcher->summary().find("random weights"), std::string::npos);
-  const cv::Mat disparity = matcher->process(random_frame(50, 70, 0));
+  const cv::Mat disparity = matcher->process(random_frame(20, 45, 0));
   EXPECT_EQ(disparity.type(), CV_32FC1);
-  EXPECT_EQ(disparity.size(), cv::Size(70, 50));
+  EXPECT_EQ(disparity.size(), cv::Size(45, 20));
 }
 
 TEST(NetworkMatcher, ReadsItsOptionsByKey) {

@@ -165,6 +165,11 @@ TeacherTargets Trainer::teacher_targets(const TrainingBatch& batch) {
 }
 
 LossTerms Trainer::student_loss(const TrainingBatch& batch, const TeacherTargets& targets) {
+  return compute_loss(batch, targets, false);
+}
+
+LossTerms Trainer::compute_loss(const TrainingBatch& batch, const TeacherTargets& targets,
+                                bool backward) {
   const torch::Tensor zero = torch::zeros({}, torch::TensorOptions().device(options_.device));
   LossTerms terms{zero, zero, zero, std::nullopt};
   if (uses_pairs()) {
@@ -174,6 +179,9 @@ LossTerms Trainer::student_loss(const TrainingBatch& batch, const TeacherTargets
     terms.image = model::sequence_loss(prediction, pairs.disparity, pairs.valid, loss_options_);
     terms.epe = mean_end_point_error(prediction.final(), pairs.disparity, pairs.valid,
                                      loss_options_.max_disp);
+    // Back-propagating each term on its own frees the image graph before the clip is run:
+    // the gradients add up to those of the sum, at a lower peak memory.
+    if (backward) terms.image.backward();
   }
   if (uses_clips()) {
     const ClipBatch& clips = batch.clips;
@@ -182,8 +190,9 @@ LossTerms Trainer::student_loss(const TrainingBatch& batch, const TeacherTargets
                                options_.iters, model::Outputs::kTraining);
     terms.video =
         clip_distillation_loss(predictions, targets.disparity, targets.weight, loss_options_);
+    if (backward) terms.video.backward();
   }
-  terms.total = terms.image + terms.video;
+  terms.total = backward ? terms.image.detach() + terms.video.detach() : terms.image + terms.video;
   return terms;
 }
 
@@ -191,8 +200,7 @@ StepResult Trainer::student_update(const TrainingBatch& batch, const TeacherTarg
   // Gradients start undefined every step (set_to_none), so a resumed run matches a continuous one.
   std::vector<torch::Tensor> parameters = student_->parameters();
   for (torch::Tensor& parameter : parameters) parameter.mutable_grad() = torch::Tensor();
-  const LossTerms terms = student_loss(batch, targets);
-  terms.total.backward();
+  const LossTerms terms = compute_loss(batch, targets, true);
   if (gradient_hook) gradient_hook(parameters);
   StepResult result;
   result.grad_norm = torch::nn::utils::clip_grad_norm_(parameters, options_.grad_clip);

@@ -131,6 +131,8 @@ class Trainer {
   int64_t pairs_per_step(int64_t batch, int64_t clip) const;
 
  private:
+  // student_loss; with `backward`, each term is back-propagated as soon as it is computed.
+  LossTerms compute_loss(const TrainingBatch& batch, const TeacherTargets& targets, bool backward);
   model::Mode student_clip_mode() const;
   bool uses_pairs() const;
   bool uses_clips() const;

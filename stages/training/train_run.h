@@ -6,10 +6,10 @@
 //   checkpoint.safetensors  the latest checkpoint (stages/training/checkpoint.h)
 //   train_log.jsonl         one line per step (stages/training/training_log.h)
 //   train.json              the configuration, data summary and architecture
-//   student.safetensors     the student's weights             } written when the run reaches
-//   teacher.safetensors     the teacher's (i2v, v2v)          } --steps; weights.safetensors is
-//   weights.safetensors     the model to use: teacher (i2v,   } the one to pass to
-//                           v2v) or student (pretrain)         } predict/infer --weights
+//   student.safetensors     the student's weights, when the run reaches --steps
+//   teacher.safetensors     the teacher's (i2v, v2v), likewise
+//   weights.safetensors     the model to pass to predict / infer --weights: the teacher (i2v,
+//                           v2v; the EMA model) or the student (pretrain), likewise
 //   train_curves.png        the curves of the log (also when stopping early)
 // Single-threaded apart from LibTorch's intra-op threads (set by the caller).
 #pragma once

@@ -1,11 +1,10 @@
 // One training step of each stage, split into the parts that a concurrent V2V graph and a
 // data-parallel wrapper need to call separately:
-//   teacher passes   teacher_predict(clip, kImage | kForward | kBackward)  (I2V: IP; V2V: FVP, BVP)
-//   targets          i2v_targets / v2v_targets (ST-CFM)                     from the passes'
-//   outputs student update   student_update(batch, targets): loss, backward, gradient_hook, clip,
-//   AdamW,
-//                    one-cycle step
-//   EMA              update_teacher()
+//   - teacher passes: teacher_predict(clip, mode), IP for I2V, FVP and BVP for V2V;
+//   - targets: i2v_targets / v2v_targets (ST-CFM) from the passes' outputs;
+//   - student update: student_update(batch, targets), i.e. loss, backward, gradient_hook,
+//     gradient clipping, AdamW at the one-cycle learning rate, schedule step;
+//   - EMA: update_teacher().
 // step() runs them in that order. Pretraining has no teacher.
 //
 // The student trains as IGEV does: train() with BatchNorm2d frozen (freeze_bn). The teacher runs

@@ -104,21 +104,21 @@ TEST(Trainer, NoFvpPutsTheStudentClipTermInImageMode) {
 TEST(Trainer, V2VWeightsTheFvpDistillationByStCfm) {
   TrainerOptions options = tiny_options(TrainingStage::kV2V);
   Trainer trainer = make_trainer(options);
-  const TrainingBatch batch = tiny_batch(5, 3);
+  const TrainingBatch batch = tiny_batch(5);
   const auto fvp = trainer.teacher_predict(batch.clips.teacher_left, batch.clips.teacher_right,
                                            model::Mode::kForward);
   const auto bvp = trainer.teacher_predict(batch.clips.teacher_left, batch.clips.teacher_right,
                                            model::Mode::kBackward);
   const TeacherTargets targets = trainer.teacher_targets(batch);
-  ASSERT_EQ(targets.weight.size(), 3u);
+  ASSERT_EQ(targets.weight.size(), 2u);
   double sum = 0;
-  for (int t = 0; t < 3; ++t) {
+  for (int t = 0; t < 2; ++t) {
     EXPECT_LT(max_diff(targets.disparity[t], fvp[t]), 1e-5);
     EXPECT_LT(max_diff(targets.weight[t], st_cfm_weight(fvp[t], bvp[t], 10.0, 1.0)), 1e-6);
     sum += targets.weight[t].mean().item<double>();
   }
   ASSERT_TRUE(targets.mean_confidence.has_value());
-  EXPECT_NEAR(*targets.mean_confidence, sum / 3, 1e-6);
+  EXPECT_NEAR(*targets.mean_confidence, sum / 2, 1e-6);
   // The perturbed fusion makes the directions disagree somewhere, so W falls below its value
   // at full agreement, sigmoid(eps * tau).
   EXPECT_LT(targets.weight[1].min().item<double>(), 1.0 / (1.0 + std::exp(-10.0)) - 1e-6);

@@ -8,6 +8,7 @@
 #include "stages/io/float_tiff.h"
 #include "stages/io/pfm.h"
 #include "stages/io/png16.h"
+#include "stages/video/image_sequence.h"
 
 namespace tistsl::stages {
 
@@ -40,7 +41,7 @@ std::vector<std::string> matching_files(const fs::path& folder,
     if (matches(entry, extensions)) files.push_back(entry.path().string());
   }
   std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
-    return natural_name_less(fs::path(a).filename().string(), fs::path(b).filename().string());
+    return natural_less(fs::path(a).filename().string(), fs::path(b).filename().string());
   });
   return files;
 }
@@ -52,33 +53,6 @@ std::string join(const std::vector<std::string>& items) {
 }
 
 }  // namespace
-
-bool natural_name_less(const std::string& a, const std::string& b) {
-  std::size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    if (std::isdigit(static_cast<unsigned char>(a[i])) &&
-        std::isdigit(static_cast<unsigned char>(b[j]))) {
-      std::size_t i_end = i, j_end = j;
-      while (i_end < a.size() && std::isdigit(static_cast<unsigned char>(a[i_end]))) ++i_end;
-      while (j_end < b.size() && std::isdigit(static_cast<unsigned char>(b[j_end]))) ++j_end;
-      std::size_t i_lead = i, j_lead = j;  // skip leading zeros, then compare by length and digits
-      while (i_lead + 1 < i_end && a[i_lead] == '0') ++i_lead;
-      while (j_lead + 1 < j_end && b[j_lead] == '0') ++j_lead;
-      const std::string digits_a = a.substr(i_lead, i_end - i_lead);
-      const std::string digits_b = b.substr(j_lead, j_end - j_lead);
-      if (digits_a.size() != digits_b.size()) return digits_a.size() < digits_b.size();
-      if (digits_a != digits_b) return digits_a < digits_b;
-      if (i_end - i != j_end - j) return i_end - i < j_end - j;  // fewer leading zeros first
-      i = i_end;
-      j = j_end;
-      continue;
-    }
-    if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]);
-    ++i;
-    ++j;
-  }
-  return a.size() - i < b.size() - j;
-}
 
 std::vector<FileSequence> list_file_sequences(const std::string& folder,
                                               const std::vector<std::string>& extensions,
@@ -103,7 +77,7 @@ std::vector<FileSequence> list_file_sequences(const std::string& folder,
                              " files, directly or in sub-folders");
   }
   std::sort(sequences.begin(), sequences.end(), [](const FileSequence& a, const FileSequence& b) {
-    return natural_name_less(a.name, b.name);
+    return natural_less(a.name, b.name);
   });
   return sequences;
 }

@@ -23,9 +23,6 @@ extern const std::vector<std::string> kDisparityExtensions;  // .pfm .png .tif .
 extern const std::vector<std::string> kFlowExtensions;       // .flo
 extern const std::vector<std::string> kImageExtensions;      // .png .jpg .jpeg .bmp .ppm .tif .tiff
 
-// Natural order of two file names.
-bool natural_name_less(const std::string& a, const std::string& b);
-
 // The sequences in `folder` (see above), in natural order of their names. `what` names the folder
 // in errors: throws std::runtime_error("WHAT folder 'X': ...") when it is missing, not a folder,
 // or holds no matching file at either level.

@@ -9,6 +9,7 @@
 #include "stages/io/float_tiff.h"
 #include "stages/io/pfm.h"
 #include "stages/io/png16.h"
+#include "stages/video/image_sequence.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {
@@ -21,15 +22,15 @@ void touch(const fs::path& path) {
   std::ofstream(path) << "x";
 }
 
-TEST(NaturalNameLess, ComparesDigitRunsByValue) {
-  EXPECT_TRUE(natural_name_less("f2.pfm", "f10.pfm"));
-  EXPECT_FALSE(natural_name_less("f10.pfm", "f2.pfm"));
-  EXPECT_TRUE(natural_name_less("a9b", "a10b"));
-  EXPECT_TRUE(natural_name_less("000001.pfm", "000002.pfm"));
-  EXPECT_TRUE(natural_name_less("1.pfm", "01.pfm"));  // equal values: fewer zeros first
-  EXPECT_TRUE(natural_name_less("abc", "abd"));
-  EXPECT_TRUE(natural_name_less("ab", "abc"));
-  EXPECT_FALSE(natural_name_less("same", "same"));
+TEST(NaturalLess, OrdersEvaluationFileNames) {
+  EXPECT_TRUE(natural_less("f2.pfm", "f10.pfm"));
+  EXPECT_FALSE(natural_less("f10.pfm", "f2.pfm"));
+  EXPECT_TRUE(natural_less("a9b", "a10b"));
+  EXPECT_TRUE(natural_less("000001.pfm", "000002.pfm"));
+  EXPECT_TRUE(natural_less("1.pfm", "01.pfm"));  // equal values: fewer zeros first
+  EXPECT_TRUE(natural_less("abc", "abd"));
+  EXPECT_TRUE(natural_less("ab", "abc"));
+  EXPECT_FALSE(natural_less("same", "same"));
 }
 
 TEST(ListFileSequences, SubFoldersAreSequencesInNaturalOrder) {

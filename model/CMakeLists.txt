@@ -15,6 +15,7 @@ add_library(tistsl_model
   ema.cpp
   safetensors.cpp
   weights.cpp
+  weight_storage.cpp
 )
 target_include_directories(tistsl_model PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_model PUBLIC ${TORCH_LIBRARIES} PRIVATE nlohmann_json::nlohmann_json)

@@ -186,11 +186,11 @@ LoadReport load_state(torch::nn::Module& model, const std::map<std::string, torc
 
 LoadReport load_weights(torch::nn::Module& model, const std::string& path) {
   const SafetensorsFile file = read_safetensors(path);
-  return load_state(model, file.tensors, path);
+  return load_state(model, decode_weights(file.tensors, path), path);
 }
 
 void save_weights(const torch::nn::Module& model, const std::string& path,
-                  const std::map<std::string, std::string>& metadata) {
+                  const std::map<std::string, std::string>& metadata, WeightStorage storage) {
   const auto state = named_state(model);
   std::set<std::string> keys;
   std::vector<std::pair<std::string, torch::Tensor>> tensors;
@@ -203,7 +203,11 @@ void save_weights(const torch::nn::Module& model, const std::string& path,
     const std::string alias = replace_components(key, "downsample.1", "norm3");
     if (!alias.empty() && !keys.count(alias)) tensors.emplace_back(alias, for_file(tensor));
   }
-  write_safetensors(path, tensors, metadata);
+  if (storage == WeightStorage::kFloat32) return write_safetensors(path, tensors, metadata);
+  const auto encoded = encode_weights({tensors.begin(), tensors.end()}, storage);
+  std::map<std::string, std::string> tagged = metadata;
+  tagged["weight_storage"] = weight_storage_name(storage);
+  write_safetensors(path, {encoded.begin(), encoded.end()}, tagged);
 }
 
 }  // namespace tistsl::model

@@ -20,6 +20,8 @@
 #include <utility>
 #include <vector>
 
+#include "model/weight_storage.h"
+
 namespace tistsl::model {
 
 // What load_weights / load_state did.
@@ -28,7 +30,7 @@ struct LoadReport {
   std::string summary;               // one line for the user
 };
 
-// Loads `path` (a safetensors file) into `model`. Every model key must be in the file with the same
+// Loads `path` (a safetensors file, any WeightStorage: int8 tensors are decoded first) into `model`. Every model key must be in the file with the same
 // shape and every file key must be used, with the two exceptions above; file keys ending in
 // `num_batches_tracked` are ignored. Floating tensors are converted to the dtype of their
 // parameter, integer ones must match it. Copies in place (tensor identity and device kept). Throws
@@ -39,10 +41,12 @@ LoadReport load_weights(torch::nn::Module& model, const std::string& path);
 LoadReport load_state(torch::nn::Module& model, const std::map<std::string, torch::Tensor>& state,
                       const std::string& source_name);
 
-// Writes the state of `model` to `path` (atomically): floating tensors as F32, others in their
-// dtype, plus the official `.norm3.` alias of every key containing `.downsample.1.`.
+// Writes the state of `model` to `path` (atomically): floating tensors as `storage` says (F32 by
+// default; otherwise metadata "weight_storage" records it), others in their dtype, plus the
+// official `.norm3.` alias of every key containing `.downsample.1.`.
 void save_weights(const torch::nn::Module& model, const std::string& path,
-                  const std::map<std::string, std::string>& metadata = {});
+                  const std::map<std::string, std::string>& metadata = {},
+                  WeightStorage storage = WeightStorage::kFloat32);
 
 // The state of `model`, in state_dict order (per module: parameters, then buffers; parents before
 // children), without aliases. The tensors share memory with the model.

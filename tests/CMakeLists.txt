@@ -97,6 +97,7 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
   model/ema_test.cpp
   model/safetensors_test.cpp
   model/weights_test.cpp
+  model/weight_storage_test.cpp
 )
 
 tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
@@ -132,6 +133,7 @@ tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/synth_command_test.cpp
   tools/eval_command_test.cpp
   tools/train_command_test.cpp
+  tools/convert_command_test.cpp
 )
 target_compile_definitions(tistsl_tools_tests PRIVATE TISTSL_EXECUTABLE="$<TARGET_FILE:tistsl>")
 target_link_libraries(tistsl_tools_tests PRIVATE nlohmann_json::nlohmann_json)

@@ -9,6 +9,7 @@ add_library(tistsl_cli
   cli/rectify_command.cpp
   cli/eval_command.cpp
   cli/train_command.cpp
+  cli/convert_command.cpp
 )
 target_include_directories(tistsl_cli PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)

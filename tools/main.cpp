@@ -10,6 +10,7 @@
 #include "pipeline/stage_registry.h"
 #include "tools/cli/bench_command.h"
 #include "tools/cli/bench_model.h"
+#include "tools/cli/convert_command.h"
 #include "tools/cli/eval_command.h"
 #include "tools/cli/infer_command.h"
 #include "tools/cli/predict_command.h"
@@ -31,6 +32,7 @@ int main(int argc, char** argv) {
   tistsl::tools::add_eval_command(app);
   tistsl::tools::add_synth_command(app);
   tistsl::tools::add_train_command(app);
+  tistsl::tools::add_convert_command(app);
   CLI::App* bench = app.add_subcommand("bench", "throughput benchmarks");
   bench->require_subcommand(0, 1);  // `tistsl bench` alone benchmarks the pipeline
   tistsl::tools::add_bench_model_command(*bench);

@@ -1,0 +1,107 @@
+#include "model/weight_storage.h"
+
+#include <stdexcept>
+
+#include "model/safetensors.h"
+
+namespace tistsl::model {
+
+namespace {
+
+bool ends_with(const std::string& text, const std::string& suffix) {
+  return text.size() >= suffix.size() &&
+         text.compare(text.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+bool quantizable(const torch::Tensor& tensor) {
+  return tensor.is_floating_point() && tensor.dim() >= 2 &&
+         tensor.numel() >= kMinQuantizedElements;
+}
+
+// Symmetric per-output-channel int8: returns {int8 values, float32 scales [dim 0]}.
+std::pair<torch::Tensor, torch::Tensor> quantize(const torch::Tensor& weight) {
+  const torch::Tensor rows = weight.detach().to(torch::kFloat32).reshape({weight.size(0), -1});
+  torch::Tensor scale = std::get<0>(rows.abs().max(1)) / 127.0;
+  scale = torch::where(scale > 0, scale, torch::ones_like(scale));
+  const torch::Tensor q = (rows / scale.unsqueeze(1)).round().clamp(-127, 127).to(torch::kInt8);
+  return {q.reshape(weight.sizes()).contiguous(), scale.contiguous()};
+}
+
+}  // namespace
+
+WeightStorage parse_weight_storage(const std::string& name) {
+  if (name == "f32") return WeightStorage::kFloat32;
+  if (name == "f16") return WeightStorage::kFloat16;
+  if (name == "int8") return WeightStorage::kInt8;
+  throw std::invalid_argument("unknown weight storage '" + name + "' (known: f32, f16, int8)");
+}
+
+std::string weight_storage_name(WeightStorage storage) {
+  switch (storage) {
+    case WeightStorage::kFloat16: return "f16";
+    case WeightStorage::kInt8: return "int8";
+    case WeightStorage::kFloat32: break;
+  }
+  return "f32";
+}
+
+std::map<std::string, torch::Tensor> encode_weights(const std::map<std::string, torch::Tensor>& state,
+                                                    WeightStorage storage) {
+  std::map<std::string, torch::Tensor> file;
+  for (const auto& [key, tensor] : state) {
+    const torch::Tensor t = tensor.detach().cpu();
+    if (!t.is_floating_point()) {
+      file[key] = t;
+    } else if (storage == WeightStorage::kFloat16) {
+      file[key] = t.to(torch::kFloat16);
+    } else if (storage == WeightStorage::kInt8 && quantizable(t)) {
+      auto [values, scale] = quantize(t);
+      file[key] = values;
+      file[key + kScaleSuffix] = scale;
+    } else {
+      file[key] = t.to(torch::kFloat32);
+    }
+  }
+  return file;
+}
+
+std::map<std::string, torch::Tensor> decode_weights(const std::map<std::string, torch::Tensor>& file,
+                                                    const std::string& source_name) {
+  const std::string suffix = kScaleSuffix;
+  const auto fail = [&](const std::string& rule) {
+    throw std::runtime_error("weights '" + source_name + "': " + rule);
+  };
+  std::map<std::string, torch::Tensor> state;
+  for (const auto& [key, tensor] : file) {
+    if (ends_with(key, suffix)) {
+      const std::string base = key.substr(0, key.size() - suffix.size());
+      if (!file.count(base)) fail("'" + key + "' has no tensor '" + base + "' to scale");
+      continue;
+    }
+    const auto scale_it = file.find(key + suffix);
+    if (scale_it == file.end()) {
+      state[key] = tensor;
+      continue;
+    }
+    const torch::Tensor& scale = scale_it->second;
+    if (tensor.scalar_type() != torch::kInt8) fail("'" + key + "' has a scale but is not I8");
+    if (scale.scalar_type() != torch::kFloat32 || scale.dim() != 1 || tensor.dim() < 1 ||
+        scale.size(0) != tensor.size(0)) {
+      fail("'" + key + suffix + "' must be F32 with one value per index of dimension 0 of '" +
+           key + "'");
+    }
+    std::vector<int64_t> view(static_cast<std::size_t>(tensor.dim()), 1);
+    view[0] = scale.size(0);
+    state[key] = tensor.to(torch::kFloat32) * scale.reshape(view);
+  }
+  return state;
+}
+
+void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage) {
+  SafetensorsFile file = read_safetensors(in);
+  const auto encoded = encode_weights(decode_weights(file.tensors, in), storage);
+  file.metadata["weight_storage"] = weight_storage_name(storage);
+  write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
+}
+
+}  // namespace tistsl::model

@@ -1,0 +1,69 @@
+// `tistsl convert` end to end: a small-preset network's weights rewritten as int8 and f16 load
+// back into the same architecture, close to the original.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "model/options.h"
+#include "model/tis_stereo.h"
+#include "model/weights.h"
+#include "tests/test_paths.h"
+#include "tests/tools/tistsl_process.h"
+
+namespace tistsl::tools {
+namespace {
+
+namespace fs = std::filesystem;
+using tistsl::testing::CommandResult;
+using tistsl::testing::run_tistsl;
+
+double max_relative_parameter_error(model::TisStereo& a, model::TisStereo& b) {
+  double worst = 0.0;
+  const auto pa = a->named_parameters();
+  const auto pb = b->named_parameters();
+  for (const auto& item : pa) {
+    const torch::Tensor x = item.value();
+    const torch::Tensor y = pb[item.key()];
+    const double scale = x.abs().max().item<double>();
+    if (scale > 0) worst = std::max(worst, (x - y).abs().max().item<double>() / scale);
+  }
+  return worst;
+}
+
+TEST(ConvertCommand, Int8AndFloat16FilesLoadBackCloseToTheOriginal) {
+  const fs::path dir = tistsl::testing::scratch_dir("convert_command");
+  torch::manual_seed(11);
+  model::TisStereo original(model::TisOptions::small());
+  const std::string f32 = (dir / "f32.safetensors").string();
+  model::save_weights(*original, f32);
+  for (const std::string storage : {"int8", "f16"}) {
+    const std::string out = (dir / (storage + ".safetensors")).string();
+    const CommandResult run =
+        run_tistsl("convert --in " + f32 + " --out " + out + " --storage " + storage);
+    ASSERT_EQ(run.status, 0) << run.output;
+    EXPECT_NE(run.output.find("wrote " + out + " (" + storage), std::string::npos) << run.output;
+    model::TisStereo loaded(model::TisOptions::small());
+    model::load_weights(*loaded, out);
+    const double error = max_relative_parameter_error(original, loaded);
+    // int8: at most half a step of 1/127 of the channel's largest weight; f16: ~1e-3.
+    EXPECT_LT(error, storage == "int8" ? 0.5 / 127 + 1e-6 : 1e-3) << storage;
+    EXPECT_GT(error, 0.0) << storage;
+  }
+  EXPECT_LT(fs::file_size(dir / "int8.safetensors"), fs::file_size(f32) * 3 / 10);
+}
+
+TEST(ConvertCommand, BadStorageIsOneErrorLineAndWritesNothing) {
+  const fs::path dir = tistsl::testing::scratch_dir("convert_command_bad");
+  model::TisStereo network(model::TisOptions::small());
+  const std::string f32 = (dir / "f32.safetensors").string();
+  model::save_weights(*network, f32);
+  const std::string out = (dir / "out.safetensors").string();
+  const CommandResult run = run_tistsl("convert --in " + f32 + " --out " + out + " --storage q4");
+  EXPECT_NE(run.status, 0);
+  EXPECT_EQ(run.output, "error: unknown weight storage 'q4' (known: f32, f16, int8)\n");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace tistsl::tools

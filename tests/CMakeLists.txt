@@ -134,6 +134,7 @@ tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/eval_command_test.cpp
   tools/train_command_test.cpp
   tools/convert_command_test.cpp
+  tools/config_file_test.cpp
 )
 target_compile_definitions(tistsl_tools_tests PRIVATE TISTSL_EXECUTABLE="$<TARGET_FILE:tistsl>")
 target_link_libraries(tistsl_tools_tests PRIVATE nlohmann_json::nlohmann_json)

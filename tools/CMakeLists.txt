@@ -10,6 +10,7 @@ add_library(tistsl_cli
   cli/eval_command.cpp
   cli/train_command.cpp
   cli/convert_command.cpp
+  cli/config_file.cpp
 )
 target_include_directories(tistsl_cli PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_cli PUBLIC tistsl_pipeline CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)

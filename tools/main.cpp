@@ -2,6 +2,7 @@
 #include <c10/util/Exception.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <exception>
 #include <iostream>
 
@@ -10,6 +11,7 @@
 #include "pipeline/stage_registry.h"
 #include "tools/cli/bench_command.h"
 #include "tools/cli/bench_model.h"
+#include "tools/cli/config_file.h"
 #include "tools/cli/convert_command.h"
 #include "tools/cli/eval_command.h"
 #include "tools/cli/infer_command.h"
@@ -37,8 +39,12 @@ int main(int argc, char** argv) {
   bench->require_subcommand(0, 1);  // `tistsl bench` alone benchmarks the pipeline
   tistsl::tools::add_bench_model_command(*bench);
   tistsl::tools::add_bench_command(*bench, registry);
+  tistsl::tools::add_config_option_to_subcommands(app);
   try {
-    app.parse(argc, argv);
+    std::vector<std::string> args =
+        tistsl::tools::expand_config_files(app, std::vector<std::string>(argv + 1, argv + argc));
+    std::reverse(args.begin(), args.end());  // CLI11 parses a reversed vector
+    app.parse(args);
   } catch (const CLI::ParseError& error) {
     return app.exit(error);
   } catch (const c10::Error& error) {

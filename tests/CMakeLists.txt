@@ -135,6 +135,10 @@ tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/train_command_test.cpp
   tools/convert_command_test.cpp
   tools/config_file_test.cpp
+  tools/mini_datasets.cpp
+  tools/protocol_config_test.cpp
+  tools/protocol_tables_test.cpp
+  tools/protocol_command_test.cpp
 )
 target_compile_definitions(tistsl_tools_tests PRIVATE TISTSL_EXECUTABLE="$<TARGET_FILE:tistsl>")
 target_link_libraries(tistsl_tools_tests PRIVATE nlohmann_json::nlohmann_json)

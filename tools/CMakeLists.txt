@@ -9,6 +9,11 @@ add_library(tistsl_cli
   cli/rectify_command.cpp
   cli/eval_command.cpp
   cli/train_command.cpp
+  cli/protocol_command.cpp
+  protocol/protocol_config.cpp
+  protocol/protocol_data.cpp
+  protocol/paper_tables.cpp
+  protocol/protocol_runner.cpp
   cli/convert_command.cpp
   cli/config_file.cpp
 )

@@ -16,6 +16,7 @@
 #include "tools/cli/eval_command.h"
 #include "tools/cli/infer_command.h"
 #include "tools/cli/predict_command.h"
+#include "tools/cli/protocol_command.h"
 #include "tools/cli/rectify_command.h"
 #include "tools/cli/stages_command.h"
 #include "tools/cli/synth_command.h"
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   tistsl::tools::add_eval_command(app);
   tistsl::tools::add_synth_command(app);
   tistsl::tools::add_train_command(app);
+  tistsl::tools::add_protocol_command(app, registry);
   tistsl::tools::add_convert_command(app);
   CLI::App* bench = app.add_subcommand("bench", "throughput benchmarks");
   bench->require_subcommand(0, 1);  // `tistsl bench` alone benchmarks the pipeline

@@ -203,28 +203,33 @@ std::string sample_video_dir() { return std::string(TISTSL_SOURCE_DIR) + "/data/
 
 void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
   for (const std::string& plugin : o.plugins) pipeline::load_plugin(registry, plugin);
+  const std::string input = resolve_input(o);
+  stages::SequencePtr sequence = registry.create_source(o.source, input, stage_options(o));
+  run_infer_on(o, registry, *sequence, input);
+}
+
+void run_infer_on(const InferOptions& o, pipeline::StageRegistry& registry,
+                  stages::StereoSequence& sequence, const std::string& input) {
   pipeline::ThreadBudget budget(o.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
   pipeline::InferencePlan plan = make_plan(o);
-  const std::string input = resolve_input(o);
-  stages::SequencePtr sequence = registry.create_source(o.source, input, plan.options);
-  if (sequence->size() == 0) {
+  if (sequence.size() == 0) {
     throw std::runtime_error("input '" + input + "': no frames in the chosen range");
   }
   // The two branches of the bidirectional graph run at once: each gets half of the cores.
   if (plan.mode == "bidirectional") torch::set_num_threads(std::max(1, budget.threads() / 2));
   pipeline::InferenceStages stages =
-      pipeline::assemble_stages(registry, plan, sequence->geometry().has_value());
+      pipeline::assemble_stages(registry, plan, sequence.geometry().has_value());
   auto names = std::make_shared<std::vector<std::string>>();
   stages.sinks.push_back({"names", std::make_unique<NameLog>(names)});
   auto score = std::make_unique<GroundTruthScore>();
   const GroundTruthScore& truth = *score;
   stages.sinks.push_back({"ground_truth", std::move(score)});
-  print_start(o, plan, input, *sequence, *stages.matcher.stage);
+  print_start(o, plan, input, sequence, *stages.matcher.stage);
   fs::create_directories(o.out);
-  const pipeline::RunReport report = pipeline::run_inference(*sequence, stages, plan);
+  const pipeline::RunReport report = pipeline::run_inference(sequence, stages, plan);
   const std::string text =
-      run_json(o, plan, input, *sequence, stages, report, *names, truth.json(), budget.threads())
+      run_json(o, plan, input, sequence, stages, report, *names, truth.json(), budget.threads())
           .dump(2) +
       "\n";
   const std::string path = (fs::path(o.out) / "run.json").string();

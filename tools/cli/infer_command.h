@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "pipeline/stage_registry.h"
+#include "stages/video/stereo_sequence.h"
 
 namespace tistsl::tools {
 
@@ -56,5 +57,11 @@ void add_infer_command(CLI::App& app, pipeline::StageRegistry& registry);
 // Throws std::exception with one line naming the input and the rule; leaves no half-written
 // file under a final name (run.json is written last, only on success).
 void run_infer(const InferOptions& options, pipeline::StageRegistry& registry);
+
+// run_infer on an already opened `sequence` (a dataset's, say): options.input and options.source
+// are only recorded in run.json (`input` names the sequence there) and options.plugins are not
+// loaded (the caller loads them once). Used by run_infer and `tistsl protocol`.
+void run_infer_on(const InferOptions& options, pipeline::StageRegistry& registry,
+                  stages::StereoSequence& sequence, const std::string& input);
 
 }  // namespace tistsl::tools

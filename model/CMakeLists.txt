@@ -2,6 +2,7 @@
 add_library(tistsl_model
   options.cpp
   blocks.cpp
+  sync_batch_norm.cpp
   conv3d.cpp
   feature.cpp
   context_encoder.cpp

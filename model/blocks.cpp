@@ -58,7 +58,10 @@ BasicConv3dImpl::BasicConv3dImpl(const ConvSpec& spec, bool use_bn, bool relu)
 torch::Tensor BasicConv3dImpl::forward(const torch::Tensor& x) {
   torch::Tensor y = conv ? conv3d(x, conv->weight, {}, stride_, padding_)
                          : conv_transpose3d_k4s2p1(x, conv_t->weight);
-  if (use_bn_) y = bn->forward(y);
+  if (use_bn_) {
+    y = cross_rank_sum && bn->is_training() ? synchronized_batch_norm3d(y, *bn, cross_rank_sum)
+                                            : bn->forward(y);
+  }
   return relu_ ? basic_leaky_relu_(y) : y;
 }
 

@@ -3,6 +3,8 @@
 
 #include <torch/torch.h>
 
+#include "model/sync_batch_norm.h"
+
 namespace tistsl::model {
 
 // Geometry of one convolution; `deconv` makes it a transposed convolution.
@@ -45,6 +47,9 @@ class BasicConv3dImpl : public torch::nn::Module {
   torch::nn::Conv3d conv{nullptr};             // registered as "conv" unless spec.deconv
   torch::nn::ConvTranspose3d conv_t{nullptr};  // registered as "conv" when spec.deconv
   torch::nn::BatchNorm3d bn{nullptr};
+  // Set (model/sync_batch_norm.h) in data-parallel training: the batch statistics of `bn` in
+  // training mode then span every rank.
+  CrossRankSum cross_rank_sum;
 
  private:
   bool use_bn_;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "model/precision.h"
+
 namespace tistsl::model {
 
 namespace F = torch::nn::functional;
@@ -46,7 +48,7 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
     gev_pyramid_.push_back(volume);
     corr_pyramid_.push_back(corr);
   }
-  coords_ = torch::arange(w, match_left.options().dtype(torch::kFloat32))
+  coords_ = torch::arange(w, match_left.options().dtype(at_least_float32(match_left.scalar_type())))
                 .view({1, 1, w, 1})
                 .expand({b, h, w, 1})
                 .reshape({b * h * w, 1, 1, 1});

@@ -1,6 +1,7 @@
 #include "model/tis_stereo.h"
 
 #include "model/conv3d.h"
+#include "model/precision.h"
 #include "model/upsample.h"
 
 namespace tistsl::model {
@@ -97,7 +98,7 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   }
   encode_context(image1, encoding, trace);
   encoding.geo = std::make_shared<const CombinedGeoEncodingVolume>(
-      match_left.to(torch::kFloat32), match_right.to(torch::kFloat32), gev.to(torch::kFloat32),
+      at_least_float32(match_left), at_least_float32(match_right), at_least_float32(gev),
       options_.corr_radius, options_.corr_levels);
   if (trace != nullptr) {
     trace->features_left = features_left;
@@ -115,7 +116,7 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
   for (size_t i = 0; i < raw.hidden.size(); ++i) {
     // The recurrent state stays fp32 under autocast: bf16 rounding would accumulate over the
     // iterations (the GRU update h + z (q - h) promotes to the state's type).
-    encoding.net.push_back(torch::tanh(raw.hidden[i]).to(torch::kFloat32));
+    encoding.net.push_back(at_least_float32(torch::tanh(raw.hidden[i])));
     const torch::Tensor zqr =
         context_zqr_convs[i]->as<nn::Conv2d>()->forward(torch::relu(raw.context[i]));
     // [B,3C,H,W] -> cz [0:C], cr [C:2C], cq [2C:3C]
@@ -156,7 +157,7 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
   }
   if (outputs == Outputs::kTraining) {
     result.prediction.init_disparity =
-        context_upsample(encoding.init_disp * 4.0, encoding.spx_pred.to(torch::kFloat32));
+        context_upsample(encoding.init_disp * 4.0, at_least_float32(encoding.spx_pred));
   }
   return result;
 }

@@ -1,5 +1,7 @@
 #include "model/update.h"
 
+#include "model/precision.h"
+
 namespace tistsl::model {
 
 namespace nn = torch::nn;
@@ -19,7 +21,7 @@ torch::Tensor pool2x(const torch::Tensor& x) {
 
 torch::Tensor interp(const torch::Tensor& x, const torch::Tensor& dest) {
   const torch::Tensor resized = F::interpolate(
-      x.to(torch::kFloat32), F::InterpolateFuncOptions()
+      at_least_float32(x), F::InterpolateFuncOptions()
                                  .size(std::vector<int64_t>{dest.size(2), dest.size(3)})
                                  .mode(torch::kBilinear)
                                  .align_corners(true));

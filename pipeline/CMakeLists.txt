@@ -10,6 +10,7 @@ add_library(tistsl_pipeline
   progress.cpp
   inference_plan.cpp
   report_json.cpp
+  v2v_training_graph.cpp
 )
 target_include_directories(tistsl_pipeline PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_pipeline PUBLIC tistsl_stages TBB::tbb nlohmann_json::nlohmann_json

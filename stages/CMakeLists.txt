@@ -84,8 +84,16 @@ add_library(tistsl_stages
   training/trainer.cpp
   training/checkpoint.cpp
   training/train_run.cpp
+  training/data_parallel.cpp
 )
 target_include_directories(tistsl_stages PUBLIC ${TISTSL_ROOT})
+# training/data_parallel.cpp: c10d's Gloo process group (headers guarded by USE_C10D_GLOO, the
+# code in libtorch_cpu, linked explicitly). A CUDA LibTorch with NCCL: -DTISTSL_NCCL=ON.
+option(TISTSL_NCCL "data-parallel training on cuda through c10d's NCCL backend" OFF)
+set_property(SOURCE training/data_parallel.cpp APPEND PROPERTY COMPILE_DEFINITIONS USE_C10D_GLOO
+  $<$<BOOL:${TISTSL_NCCL}>:USE_C10D_NCCL>)
+find_library(TISTSL_TORCH_CPU_LIBRARY torch_cpu HINTS ${TORCH_INSTALL_PREFIX}/lib REQUIRED)
+target_link_libraries(tistsl_stages PRIVATE ${TISTSL_TORCH_CPU_LIBRARY})
 target_link_libraries(tistsl_stages PUBLIC tistsl_model tistsl_data ${OpenCV_LIBS}
   PRIVATE nlohmann_json::nlohmann_json)
 target_precompile_headers(tistsl_stages REUSE_FROM tistsl_model)

@@ -107,6 +107,7 @@ tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/training/training_losses_test.cpp
   stages/training/trainer_test.cpp
   stages/training/checkpoint_test.cpp
+  stages/training/data_parallel_test.cpp
 )
 
 tistsl_add_test_binary(tistsl_pipeline_tests tistsl_pipeline
@@ -116,6 +117,7 @@ tistsl_add_test_binary(tistsl_pipeline_tests tistsl_pipeline
   pipeline/inference_graph_test.cpp
   pipeline/plugins_test.cpp
   pipeline/fvp_streaming_test.cpp
+  pipeline/v2v_training_graph_test.cpp
 )
 # The plugin test loads the example plugin, and a library without the entry point, by path.
 add_dependencies(tistsl_pipeline_tests tistsl_temporal_median)
@@ -133,6 +135,7 @@ tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/synth_command_test.cpp
   tools/eval_command_test.cpp
   tools/train_command_test.cpp
+  tools/train_distributed_test.cpp
   tools/convert_command_test.cpp
   tools/config_file_test.cpp
   tools/mini_datasets.cpp

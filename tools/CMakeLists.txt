@@ -9,6 +9,7 @@ add_library(tistsl_cli
   cli/rectify_command.cpp
   cli/eval_command.cpp
   cli/train_command.cpp
+  cli/train_launcher.cpp
   cli/protocol_command.cpp
   protocol/protocol_config.cpp
   protocol/protocol_data.cpp

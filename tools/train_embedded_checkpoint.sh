@@ -38,6 +38,6 @@ stage() {  # stage NAME extra-args...: runs one stage, resuming when a checkpoin
 }
 
 stage pretrain --preset small --steps 1000 --batch 2 --seed 1
-stage i2v --init "$work/pretrain/weights.safetensors" --steps 150 --batch 1 --clip 4 --seed 2
-stage v2v --init "$work/i2v/weights.safetensors" --steps 150 --batch 1 --clip 4 --seed 3
+stage i2v --init "$work/pretrain/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 2
+stage v2v --init "$work/i2v/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 3
 echo "weights: $work/pretrain, $work/i2v, $work/v2v (weights.safetensors each)"

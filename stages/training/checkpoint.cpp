@@ -80,8 +80,9 @@ void restore_optimizer(const LoadedCheckpoint& c, Trainer& trainer) {
     if (exp_avg.sizes() != item.value().sizes() || exp_avg_sq.sizes() != item.value().sizes()) {
       fail(c.path, "AdamW state of '" + item.key() + "' does not match the parameter's shape");
     }
-    adam->exp_avg(exp_avg.to(device, torch::kFloat32).clone());
-    adam->exp_avg_sq(exp_avg_sq.to(device, torch::kFloat32).clone());
+    const torch::ScalarType dtype = item.value().scalar_type();  // float32, or float64 (--float64)
+    adam->exp_avg(exp_avg.to(device, dtype).clone());
+    adam->exp_avg_sq(exp_avg_sq.to(device, dtype).clone());
     state[state_key(item.value())] = std::move(adam);
   }
 }

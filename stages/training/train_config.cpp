@@ -27,6 +27,17 @@ void validate_ablations(const TrainConfig& c, TrainingStage stage) {
   }
 }
 
+void validate_data_parallel(const TrainConfig& c) {
+  require(c.world_size >= 1, "--world-size must be >= 1, got " + std::to_string(c.world_size));
+  require(c.rank >= 0 && c.rank < c.world_size, "--rank must be in [0, --world-size " +
+                                                    std::to_string(c.world_size) + "), got " +
+                                                    std::to_string(c.rank));
+  require(c.world_size == 1 || !c.dist_store.empty(),
+          "--world-size " + std::to_string(c.world_size) +
+              " needs --dist-store file:PATH or tcp:HOST:PORT");
+  require(std::isfinite(c.dist_timeout) && c.dist_timeout > 0, "--dist-timeout must be > 0 s");
+}
+
 }  // namespace
 
 TrainingStage parse_training_stage(const std::string& name) {
@@ -70,9 +81,14 @@ void validate(const TrainConfig& c) {
   require(c.threads >= 0, "--threads must be >= 0");
   require(c.checkpoint_every >= 1, "--checkpoint-every must be >= 1");
   require(c.log_every >= 1, "--log-every must be >= 1");
+  require(c.engine == "graph" || c.engine == "sequential",
+          "--engine must be graph or sequential, got '" + c.engine + "'");
+  require(c.clips_in_flight >= 1,
+          "--clips-in-flight must be >= 1, got " + std::to_string(c.clips_in_flight));
   require(c.stop_after >= 0 && c.stop_after <= c.steps,
           "--stop-after must be in [0, --steps], got " + std::to_string(c.stop_after));
   validate_ablations(c, stage);
+  validate_data_parallel(c);
 }
 
 AugmentOptions augment_options(const TrainConfig& config) {
@@ -100,27 +116,30 @@ void parse_crop(const std::string& text, TrainConfig& config) {
 }
 
 std::string training_identity_json(const TrainConfig& c) {
-  const json identity = {{"stage", c.stage},
-                         {"data", c.data},
-                         {"dataset", c.dataset},
-                         {"init", c.init},
-                         {"preset", c.preset},
-                         {"steps", c.steps},
-                         {"batch", c.batch},
-                         {"clip", c.clip},
-                         {"crop_height", c.crop_height},
-                         {"crop_width", c.crop_width},
-                         {"iters", c.iters},
-                         {"lr", c.lr},
-                         {"weight_decay", c.weight_decay},
-                         {"momentum", c.momentum},
-                         {"eps", c.eps},
-                         {"tau", c.tau},
-                         {"no_video", c.no_video},
-                         {"no_fvp", c.no_fvp},
-                         {"no_stcfm", c.no_stcfm},
-                         {"augment", c.augment},
-                         {"seed", c.seed}};
+  json identity = {{"stage", c.stage},
+                   {"data", c.data},
+                   {"dataset", c.dataset},
+                   {"init", c.init},
+                   {"preset", c.preset},
+                   {"steps", c.steps},
+                   {"batch", c.batch},
+                   {"clip", c.clip},
+                   {"crop_height", c.crop_height},
+                   {"crop_width", c.crop_width},
+                   {"iters", c.iters},
+                   {"lr", c.lr},
+                   {"weight_decay", c.weight_decay},
+                   {"momentum", c.momentum},
+                   {"eps", c.eps},
+                   {"tau", c.tau},
+                   {"no_video", c.no_video},
+                   {"no_fvp", c.no_fvp},
+                   {"no_stcfm", c.no_stcfm},
+                   {"augment", c.augment},
+                   {"seed", c.seed}};
+  // Only when set, so that float32 single-process checkpoints keep their identity.
+  if (c.float64) identity["float64"] = true;
+  if (c.world_size > 1) identity["world_size"] = c.world_size;
   return identity.dump();
 }
 
@@ -133,6 +152,18 @@ void check_resumable(const std::string& saved_identity, const TrainConfig& confi
     throw std::runtime_error("checkpoint '" + checkpoint_path + "': its configuration is not JSON");
   }
   const json current = json::parse(training_identity_json(config));
+  const int saved_world = saved.value("world_size", 1);
+  if (saved_world != config.world_size) {
+    throw std::runtime_error("checkpoint '" + checkpoint_path + "': was written by " +
+                             std::to_string(saved_world) + " data-parallel process(es), this run " +
+                             "has --world-size " + std::to_string(config.world_size) +
+                             "; resume with the same world size");
+  }
+  if (saved.value("float64", false) != config.float64) {
+    throw std::runtime_error("checkpoint '" + checkpoint_path + "': was written " +
+                             (config.float64 ? "without" : "with") +
+                             " --float64; resume with the same precision");
+  }
   for (const auto& [key, value] : current.items()) {
     const auto it = saved.find(key);
     if (it == saved.end() || *it != value) {

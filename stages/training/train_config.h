@@ -48,6 +48,18 @@ struct TrainConfig {
   int64_t checkpoint_every = 100;  // steps between checkpoints (and one at the end)
   int64_t stop_after = 0;          // stop after this many steps (checkpoint kept); 0 = steps
   int64_t log_every = 10;          // steps between progress lines
+  std::string engine = "graph";    // step loop of v2v: graph | sequential (others: sequential)
+  int64_t clips_in_flight = 2;     // graph: clips between drawing and their step's end, >= 1
+  // Data-parallel training (stages/training/data_parallel.h): world_size processes with `batch`
+  // samples each train as one process with world_size * batch would.
+  int world_size = 1;         // processes training together
+  int rank = 0;               // this process, 0..world_size-1; rank 0 alone writes files
+  std::string dist_store;     // "file:PATH" or "tcp:HOST:PORT" (rank 0 serves it); world_size > 1
+  double dist_timeout = 600;  // s, for the rendezvous and each collective
+  // Model, optimizer state and batches in float64 (several times slower): for checking the
+  // arithmetic, e.g. that data-parallel ranks train as one process, where float32 rounding is
+  // amplified by the network's discontinuities. Weights are exported in float32.
+  bool float64 = false;
 };
 
 // Throws std::invalid_argument with one line naming the option and the rule, including the
@@ -63,7 +75,8 @@ AugmentOptions augment_options(const TrainConfig& config);
 void parse_crop(const std::string& text, TrainConfig& config);
 
 // The settings that determine the trained weights, as one JSON object (device, threads, resume,
-// checkpoint/log cadence and stop_after excluded).
+// checkpoint/log cadence, stop_after, engine, clips_in_flight, rank, store and timeout excluded;
+// world_size included when > 1, float64 when set).
 std::string training_identity_json(const TrainConfig& config);
 
 // Throws std::runtime_error("checkpoint 'PATH': ...") naming the first setting whose value in

@@ -5,12 +5,14 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 
 #include "model/weights.h"
 #include "stages/io/binary_file.h"
 #include "stages/tis_matcher.h"
 #include "stages/training/checkpoint.h"
+#include "stages/training/data_parallel.h"
 #include "stages/training/trainer.h"
 #include "stages/training/training_data.h"
 #include "stages/training/training_log.h"
@@ -47,7 +49,11 @@ model::TisStereo make_student(const TrainConfig& config, torch::Device device) {
   torch::manual_seed(config.seed);  // the random initialisation of what --init does not cover
   model::TisStereo student(architecture(config));
   if (!config.init.empty()) model::load_weights(*student, config.init);
-  student->to(device);
+  if (config.float64) {
+    student->to(device, torch::kDouble);
+  } else {
+    student->to(device);
+  }
   return student;
 }
 
@@ -143,6 +149,15 @@ void export_run(const RunFiles& files, Trainer& trainer, const TrainConfig& conf
                  extra);
 }
 
+TrainingBatch in_float64(TrainingBatch batch) {
+  for (torch::Tensor* t : {&batch.pairs.left, &batch.pairs.right, &batch.pairs.disparity,
+                           &batch.pairs.valid, &batch.clips.teacher_left, &batch.clips.teacher_right,
+                           &batch.clips.student_left, &batch.clips.student_right}) {
+    if (t->defined()) *t = t->to(torch::kDouble);
+  }
+  return batch;
+}
+
 // Everything a run holds between its steps.
 struct Run {
   const TrainConfig& config;
@@ -153,8 +168,9 @@ struct Run {
   Dataset dataset;
   TrainingSampler sampler;
   AugmentOptions augment;
-  std::size_t pairs_per_batch = 0;  // labelled pairs drawn per step
-  std::size_t clips_per_batch = 0;  // clips drawn per step
+  std::size_t pairs_per_batch = 0;         // labelled pairs drawn per step
+  std::size_t clips_per_batch = 0;         // clips drawn per step
+  std::unique_ptr<DataParallel> parallel = nullptr;  // with --world-size > 1
 };
 
 std::unique_ptr<Run> open_run(const TrainConfig& config) {
@@ -173,61 +189,110 @@ std::unique_ptr<Run> open_run(const TrainConfig& config) {
     run->rng.set_state(checkpoint.info.rng_state);
   }
   check_data(run->dataset, run->sampler, run->trainer, config);
-  write_config(files, config, run->dataset, run->trainer.student()->options());
+  if (config.rank == 0) {
+    write_config(files, config, run->dataset, run->trainer.student()->options());
+  }
   const TrainingStage stage = run->trainer.options().stage;
   const auto batch = static_cast<std::size_t>(config.batch);
   run->pairs_per_batch = stage == TrainingStage::kV2V ? 0 : batch;
   run->clips_per_batch = stage == TrainingStage::kPretrain || config.no_video ? 0 : batch;
+  if (config.world_size > 1) {
+    run->parallel = std::make_unique<DataParallel>(
+        DataParallelOptions{config.world_size, config.rank, config.dist_store, config.dist_timeout},
+        device);
+    attach_data_parallel(*run->parallel, run->trainer);
+  }
   return run;
 }
 
-// Draws, augments and trains one step; returns its log record and the pairs it processed.
-StepRecord train_one_step(Run& run, int64_t& pairs) {
-  const auto start = Clock::now();
-  const TrainingBatch batch = make_batch(
-      draw_pairs(run.dataset, run.sampler, run.rng, run.pairs_per_batch, run.augment),
-      draw_clips(run.dataset, run.sampler, run.rng, run.clips_per_batch, run.augment), run.device);
-  const StepResult result = run.trainer.step(batch);
-  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  pairs += result.pairs;
-  return record_of(result, run.trainer.step_count(), seconds);
-}
+// The run, its log and its summary as the step loop sees them.
+class RunSteps final : public TrainingSteps {
+ public:
+  // `log`: null on ranks other than 0, which write no files.
+  RunSteps(Run& run, TrainingLog* log, TrainSummary& summary, std::ostream& progress, int64_t stop)
+      : run_(run), log_(log), summary_(summary), progress_(progress), stop_(stop) {}
+
+  const TrainConfig& config() const override { return run_.config; }
+  Trainer& trainer() override { return run_.trainer; }
+  int64_t stop_step() const override { return stop_; }
+  int64_t pairs() const { return pairs_; }
+
+  DrawnBatch draw() override {
+    DrawnBatch drawn;
+    drawn.batch =
+        make_batch(draw_pairs(run_.dataset, run_.sampler, run_.rng,
+                              batch_shard(run_.pairs_per_batch, run_.config.rank), run_.augment),
+                   draw_clips(run_.dataset, run_.sampler, run_.rng,
+                              batch_shard(run_.clips_per_batch, run_.config.rank), run_.augment),
+                   run_.device);
+    if (run_.config.float64) drawn.batch = in_float64(std::move(drawn.batch));
+    drawn.rng_state = run_.rng.state();
+    return drawn;
+  }
+
+  void finish_step(const StepResult& local, double seconds, const std::string& rng_state) override {
+    StepResult result = local;
+    if (run_.parallel) reduce_step_result(*run_.parallel, result);  // the global batch's numbers
+    const StepRecord record = record_of(result, run_.trainer.step_count(), seconds);
+    pairs_ += result.pairs;
+    summary_.seconds += record.seconds;
+    summary_.final_loss = record.loss;
+    if (log_ == nullptr) return;  // rank 0 alone logs, prints and checkpoints
+    log_->append(record);
+    const int64_t step = record.step;
+    if (step % run_.config.log_every == 0 || step == stop_) {
+      const double per_step = summary_.seconds / static_cast<double>(step - summary_.first_step);
+      print_progress(progress_, record, stop_, per_step * static_cast<double>(stop_ - step));
+    }
+    if (step % run_.config.checkpoint_every == 0 || step == stop_) {
+      save_checkpoint(run_.files.checkpoint, run_.trainer,
+                      {training_identity_json(run_.config), rng_state});
+    }
+  }
+
+ private:
+  Run& run_;
+  TrainingLog* log_;
+  TrainSummary& summary_;
+  std::ostream& progress_;
+  int64_t stop_;
+  int64_t pairs_ = 0;
+};
 
 }  // namespace
 
-TrainSummary run_training(const TrainConfig& config, std::ostream& progress) {
+void run_sequential_steps(TrainingSteps& steps) {
+  Trainer& trainer = steps.trainer();
+  while (trainer.step_count() < steps.stop_step()) {
+    const auto start = Clock::now();
+    const DrawnBatch drawn = steps.draw();
+    const StepResult result = trainer.step(drawn.batch);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    steps.finish_step(result, seconds, drawn.rng_state);
+  }
+}
+
+TrainSummary run_training(const TrainConfig& config, std::ostream& progress, const StepLoop& loop) {
   validate(config);
   const std::unique_ptr<Run> run = open_run(config);
   Trainer& trainer = run->trainer;
-  TrainingLog log(run->files.log, trainer.step_count());
+  std::optional<TrainingLog> log;
+  if (config.rank == 0) log.emplace(run->files.log, trainer.step_count());
   progress << "training " << config.stage << " on " << describe(run->dataset) << ", from step "
            << trainer.step_count() << std::endl;
   TrainSummary summary;
   summary.first_step = trainer.step_count();
   const int64_t stop = config.stop_after > 0 ? config.stop_after : config.steps;
-  int64_t pairs = 0;
-  while (trainer.step_count() < stop) {
-    const StepRecord record = train_one_step(*run, pairs);
-    log.append(record);
-    summary.seconds += record.seconds;
-    summary.final_loss = record.loss;
-    const int64_t step = record.step;
-    if (step % config.log_every == 0 || step == stop) {
-      const double per_step = summary.seconds / static_cast<double>(step - summary.first_step);
-      print_progress(progress, record, stop, per_step * static_cast<double>(stop - step));
-    }
-    if (step % config.checkpoint_every == 0 || step == stop) {
-      save_checkpoint(run->files.checkpoint, trainer,
-                      {training_identity_json(config), run->rng.state()});
-    }
-  }
+  RunSteps steps(*run, log ? &*log : nullptr, summary, progress, stop);
+  (loop ? loop : StepLoop(run_sequential_steps))(steps);
   summary.last_step = trainer.step_count();
-  summary.pairs_per_second = summary.seconds > 0 ? static_cast<double>(pairs) / summary.seconds : 0;
+  summary.pairs_per_second =
+      summary.seconds > 0 ? static_cast<double>(steps.pairs()) / summary.seconds : 0;
   if (summary.last_step == config.steps) {
-    export_run(run->files, trainer, config);
+    if (log) export_run(run->files, trainer, config);
     summary.weights = run->files.weights;
   }
-  write_training_plot(run->files.plot, log.records());
+  if (log) write_training_plot(run->files.plot, log->records());
   return summary;
 }
 

@@ -102,7 +102,8 @@ Trainer::Trainer(const TrainerOptions& options, model::TisStereo student)
   student_->freeze_batchnorm2d();
   if (options.stage == TrainingStage::kPretrain) return;
   teacher_ = model::TisStereo(student_->options());
-  teacher_->to(options.device);
+  // The student's device and dtype (float64 with --float64).
+  teacher_->to(options.device, student_->parameters().front().scalar_type());
   model::ema_update(*teacher_, *student_, 0.0);  // an exact copy
   for (torch::Tensor& parameter : teacher_->parameters()) parameter.set_requires_grad(false);
   teacher_->eval();

@@ -1,10 +1,13 @@
 #include "stages/training/training_data.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "stages/datasets/open_dataset.h"
@@ -74,6 +77,22 @@ Dataset open_one(const std::string& root, const std::string& kind) {
   return open_dataset(root, kind);
 }
 
+uint64_t batch_key(TrainingRng& rng) {
+  return static_cast<uint64_t>(rng.integer(0, std::numeric_limits<int64_t>::max()));
+}
+
+// SplitMix64's finaliser: nearby (key, j) give unrelated seeds.
+uint64_t mix(uint64_t value) {
+  value = (value ^ (value >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  value = (value ^ (value >> 27)) * 0x94d049bb133111ebULL;
+  return value ^ (value >> 31);
+}
+
+// The generator of sample j of the batch with key `key`.
+TrainingRng sample_rng(uint64_t key, std::size_t j) {
+  return TrainingRng(mix(mix(key) + 0x9e3779b97f4a7c15ULL * (static_cast<uint64_t>(j) + 1)));
+}
+
 }  // namespace
 
 std::vector<std::string> training_data_kinds() {
@@ -116,24 +135,48 @@ ClipRef TrainingSampler::clip(TrainingRng& rng) const {
   return clips_[static_cast<std::size_t>(rng.integer(0, static_cast<int64_t>(clips_.size())))];
 }
 
+BatchShard batch_shard(std::size_t per_process, int rank) {
+  if (rank < 0)
+    throw std::invalid_argument("batch shard: rank must be >= 0, got " + std::to_string(rank));
+  return {static_cast<std::size_t>(rank) * per_process, per_process};
+}
+
 std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
-                                     TrainingRng& rng, std::size_t count,
+                                     TrainingRng& rng, BatchShard shard,
                                      const AugmentOptions& options) {
   std::vector<TrainingPair> pairs;
-  for (std::size_t i = 0; i < count; ++i) {
-    pairs.push_back(augment_pair(read_frame(dataset, sampler.labelled(rng)), rng, options));
+  if (shard.count == 0) return pairs;
+  const uint64_t key = batch_key(rng);
+  for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
+    TrainingRng sample = sample_rng(key, j);
+    pairs.push_back(augment_pair(read_frame(dataset, sampler.labelled(sample)), sample, options));
   }
   return pairs;
 }
 
 std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
-                                     TrainingRng& rng, std::size_t count,
+                                     TrainingRng& rng, BatchShard shard,
                                      const AugmentOptions& options) {
   std::vector<TrainingClip> result;
-  for (std::size_t i = 0; i < count; ++i) {
-    result.push_back(augment_clip(read_clip(dataset, sampler.clip(rng)), rng, options));
+  if (shard.count == 0) return result;
+  const uint64_t key = batch_key(rng);
+  for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
+    TrainingRng sample = sample_rng(key, j);
+    result.push_back(augment_clip(read_clip(dataset, sampler.clip(sample)), sample, options));
   }
   return result;
+}
+
+std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
+                                     TrainingRng& rng, std::size_t count,
+                                     const AugmentOptions& options) {
+  return draw_pairs(dataset, sampler, rng, BatchShard{0, count}, options);
+}
+
+std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
+                                     TrainingRng& rng, std::size_t count,
+                                     const AugmentOptions& options) {
+  return draw_clips(dataset, sampler, rng, BatchShard{0, count}, options);
 }
 
 }  // namespace tistsl::stages

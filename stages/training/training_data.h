@@ -1,8 +1,12 @@
 // Training data: the folders given to `tistsl train --data`, opened as one Dataset, and the
 // random choice of labelled frames and clips for each step.
 //
-// Sampling is uniform with replacement and draws from the caller's TrainingRng, so the data
-// order resumes exactly from a checkpoint. Not thread-safe (Dataset reads are stateful).
+// Sampling is uniform with replacement. Each draw_* call takes one 63-bit batch key from the
+// caller's TrainingRng, and sample j of that batch draws its frame and augmentation from its own
+// generator seeded by (key, j): the data order resumes exactly from a checkpoint (the TrainingRng
+// state), and data-parallel processes that draw disjoint shards of the same global batch see
+// exactly the samples one process drawing the whole batch sees. Not thread-safe (Dataset reads
+// are stateful).
 #pragma once
 
 #include <cstddef>
@@ -43,11 +47,29 @@ class TrainingSampler {
   std::vector<ClipRef> clips_;
 };
 
-// `count` labelled frames drawn by `sampler` and augmented (augment_pair), in draw order.
+// The samples [first, first + count) of a step's global batch that one process draws.
+struct BatchShard {
+  std::size_t first = 0;
+  std::size_t count = 0;
+};
+
+// The shard of process `rank` when every process draws `per_process` samples:
+// [rank * per_process, (rank + 1) * per_process). Throws std::invalid_argument for rank < 0.
+BatchShard batch_shard(std::size_t per_process, int rank);
+
+// Shard `shard` of a batch of labelled frames drawn by `sampler` and augmented (augment_pair), in
+// sample order. Takes one batch key from `rng` (none when shard.count is 0), whatever the shard.
+std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
+                                     TrainingRng& rng, BatchShard shard,
+                                     const AugmentOptions& options);
+// The same for clips (augment_clip).
+std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
+                                     TrainingRng& rng, BatchShard shard,
+                                     const AugmentOptions& options);
+// The whole batch: samples 0..count-1 (BatchShard{0, count}).
 std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
                                      TrainingRng& rng, std::size_t count,
                                      const AugmentOptions& options);
-// `count` clips drawn by `sampler` and augmented (augment_clip), in draw order.
 std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
                                      TrainingRng& rng, std::size_t count,
                                      const AugmentOptions& options);

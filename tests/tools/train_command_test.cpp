@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "model/safetensors.h"
-#include "stages/synth/synth_writer.h"
 #include "stages/training/checkpoint.h"
 #include "stages/training/training_log.h"
+#include "tests/synthetic_test_video.h"
 #include "tests/test_paths.h"
 #include "tests/tools/tistsl_process.h"
 
@@ -27,18 +27,8 @@ using tistsl::testing::run_tistsl;
 
 constexpr int kSteps = 4;
 
-// A 128x96 synthetic video of 5 frames with exact disparity, written once per test binary.
 const std::string& video() {
-  static const std::string dir = [] {
-    const std::string path = tistsl::testing::scratch_dir("train_command_video") + "/video";
-    stages::SynthOptions options;
-    options.width = 128;
-    options.height = 96;
-    options.frames = 5;
-    stages::write_synthetic_video(path, options, false);
-    return path;
-  }();
-  return dir;
+  return tistsl::testing::synthetic_test_video("train_command_video", 5);
 }
 
 // One thread, so that tests running side by side do not slow each other down; a resumed run must

@@ -25,6 +25,16 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// --matcher auto without --weights: the embedded checkpoint when the source tree has it.
+InferOptions with_default_weights(InferOptions o) {
+  std::error_code error;
+  if (o.matcher == "auto" && o.weights.empty() && !o.random_weights &&
+      fs::exists(embedded_weights_path(), error)) {
+    o.weights = embedded_weights_path();
+  }
+  return o;
+}
+
 std::string resolve_matcher(const InferOptions& o) {
   if (o.matcher != "auto") return o.matcher;
   return (!o.weights.empty() || o.random_weights) ? "tis" : "sgbm";
@@ -180,8 +190,11 @@ void print_start(const InferOptions& o, const pipeline::InferencePlan& plan,
             << sequence.image_size().width << "x" << sequence.image_size().height
             << (sequence.geometry() ? ", calibrated" : ", no calibration: no depth") << ")\n"
             << "matcher: " << plan.matcher << " (" << matcher.summary() << "), mode " << plan.mode
-            << (o.matcher == "auto" && plan.matcher == "sgbm"
-                    ? "; chosen because no --weights were given"
+            << (o.matcher != "auto"         ? ""
+                : plan.matcher == "sgbm"    ? "; chosen because no --weights were given"
+                : o.weights == embedded_weights_path()
+                    ? "; the embedded checkpoint (trained on synthetic video only), since no "
+                      "--weights were given"
                     : "")
             << "\n";
 }
@@ -201,6 +214,10 @@ void print_done(const InferOptions& o, const pipeline::RunReport& report,
 
 std::string sample_video_dir() { return std::string(TISTSL_SOURCE_DIR) + "/data/sample_video"; }
 
+std::string embedded_weights_path() {
+  return std::string(TISTSL_SOURCE_DIR) + "/data/weights/tistsl_small_synthetic_int8.safetensors";
+}
+
 void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
   for (const std::string& plugin : o.plugins) pipeline::load_plugin(registry, plugin);
   const std::string input = resolve_input(o);
@@ -208,8 +225,9 @@ void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
   run_infer_on(o, registry, *sequence, input);
 }
 
-void run_infer_on(const InferOptions& o, pipeline::StageRegistry& registry,
+void run_infer_on(const InferOptions& given, pipeline::StageRegistry& registry,
                   stages::StereoSequence& sequence, const std::string& input) {
+  const InferOptions o = with_default_weights(given);
   pipeline::ThreadBudget budget(o.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
   pipeline::InferencePlan plan = make_plan(o);
@@ -243,7 +261,7 @@ void add_infer_command(CLI::App& app, pipeline::StageRegistry& registry) {
   c->add_option("input", o->input, "video directory or dataset root (default: the sample)");
   c->add_option("--out", o->out, "run directory")->capture_default_str();
   c->add_option("--source", o->source, "source stage (see `tistsl stages`)")->capture_default_str();
-  c->add_option("--matcher", o->matcher, "tis | sgbm | plugin matcher; auto: tis with weights")
+  c->add_option("--matcher", o->matcher, "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded checkpoint, else sgbm")
       ->capture_default_str();
   c->add_option("--weights", o->weights, "safetensors checkpoint (tis)");
   c->add_flag("--random-weights", o->random_weights, "tis with seeded random weights (smoke run)");

@@ -17,11 +17,16 @@ namespace tistsl::tools {
 // The embedded sample run when INPUT is omitted: data/sample_video/ in the source tree.
 std::string sample_video_dir();
 
+// The embedded checkpoint that `--matcher auto` uses without --weights (data/weights/ in the
+// source tree; see data/weights/README.md): the small preset trained on synthetic video only.
+std::string embedded_weights_path();
+
 struct InferOptions {
   std::string input;                    // video directory / dataset root; empty = the sample
   std::string source = "directory";     // source stage: directory | dataset | synthetic | plugin
   std::string out = "tistsl_out";       // run directory
-  std::string matcher = "auto";         // tis | sgbm | plugin; auto: tis with weights, else sgbm
+  std::string matcher = "auto";         // tis | sgbm | plugin; auto: tis with weights (given or
+                                        // embedded), else sgbm
   std::string weights;                  // safetensors checkpoint (tis)
   bool random_weights = false;          // tis smoke run with seeded random weights
   std::string preset;                   // tis architecture; default: read from the weights

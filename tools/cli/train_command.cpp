@@ -1,13 +1,19 @@
 #include "tools/cli/train_command.h"
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "pipeline/thread_budget.h"
+#include "pipeline/v2v_training_graph.h"
 #include "stages/training/train_run.h"
 #include "stages/training/training_data.h"
+#include "tools/cli/train_launcher.h"
 
 namespace tistsl::tools {
 
@@ -18,6 +24,7 @@ struct TrainArguments {
   std::string data;  // comma-separated folders
   std::string crop = "256x320";
   bool no_augment = false;
+  int nproc = 0;  // > 0: start this many local data-parallel ranks
 };
 
 void add_ablation_flags(CLI::App* command, TrainArguments& args) {
@@ -31,6 +38,44 @@ void add_ablation_flags(CLI::App* command, TrainArguments& args) {
   command->add_option("--tau", c.tau, "ST-CFM threshold, px (Table IV)")->capture_default_str();
   command->add_flag("--no-augment", args.no_augment,
                     "no IGEV augmentation: a plain random crop only");
+}
+
+void add_distributed_options(CLI::App* command, TrainArguments& args) {
+  stages::TrainConfig& c = args.config;
+  command->add_option("--world-size", c.world_size, "data-parallel processes training together")
+      ->capture_default_str();
+  command->add_option("--rank", c.rank, "this process, 0..world-size-1 (rank 0 writes the files)")
+      ->capture_default_str();
+  command->add_option("--dist-store", c.dist_store,
+                      "where the ranks meet: file:PATH or tcp:HOST:PORT (rank 0 serves it)");
+  command->add_option("--dist-timeout", c.dist_timeout, "s to wait for the ranks, per collective")
+      ->capture_default_str();
+  command->add_flag("--float64", c.float64,
+                    "train in float64 (slow): to check the arithmetic, e.g. that --nproc 2 "
+                    "trains as one process with the combined batch");
+  command->add_option("--nproc", args.nproc,
+                      "start this many local data-parallel ranks, each with --batch samples");
+}
+
+// --nproc: this command line again as ranks 0..nproc-1 meeting at a file store in the run
+// directory; without --threads each rank gets an equal share of the cores.
+void launch_ranks(const stages::TrainConfig& config, int nproc) {
+  if (config.world_size != 1 || config.rank != 0 || !config.dist_store.empty()) {
+    throw std::invalid_argument("--nproc starts its own ranks: it takes no --world-size, --rank " +
+                                std::string("or --dist-store"));
+  }
+  stages::validate(config);
+  std::filesystem::create_directories(config.out);
+  const std::string store = (std::filesystem::path(config.out) / "dist_store").string();
+  std::vector<std::string> command = without_nproc(own_command_line());
+  if (config.threads == 0) {  // "every core" split between the ranks, never oversubscribed
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    command.push_back("--threads");
+    command.push_back(std::to_string(std::max(1, cores / nproc)));
+  }
+  run_local_ranks(command, nproc, store);
+  std::cout << "trained with " << nproc << " data-parallel processes; files in " << config.out
+            << "\n";
 }
 
 void add_run_options(CLI::App* command, stages::TrainConfig& c) {
@@ -48,6 +93,23 @@ void add_run_options(CLI::App* command, stages::TrainConfig& c) {
       ->capture_default_str();
   command->add_option("--log-every", c.log_every, "steps between progress lines")
       ->capture_default_str();
+  command
+      ->add_option("--engine", c.engine,
+                   "v2v step loop: graph (teacher FVP and BVP in parallel) | sequential")
+      ->capture_default_str();
+  command
+      ->add_option("--clips-in-flight", c.clips_in_flight,
+                   "graph engine: clips drawn ahead of the step that finishes")
+      ->capture_default_str();
+}
+
+// The graph for v2v unless --engine sequential; the sequential loop for the other stages.
+stages::StepLoop step_loop(const stages::TrainConfig& config, int threads) {
+  if (config.stage != "v2v" || config.engine == "sequential") return stages::run_sequential_steps;
+  pipeline::V2VGraphOptions options;
+  options.max_clips_in_flight = static_cast<std::size_t>(config.clips_in_flight);
+  options.threads = threads;
+  return [options](stages::TrainingSteps& steps) { pipeline::run_v2v_graph(steps, options); };
 }
 
 }  // namespace
@@ -55,14 +117,17 @@ void add_run_options(CLI::App* command, stages::TrainConfig& c) {
 void run_train(const stages::TrainConfig& config) {
   stages::validate(config);
   pipeline::ThreadBudget budget(config.threads);
-  const stages::TrainSummary summary = stages::run_training(config, std::cout);
-  std::cout << "trained steps " << summary.first_step << ".." << summary.last_step << " of "
-            << config.steps << " in " << summary.seconds << " s (" << summary.pairs_per_second
-            << " pairs/s, " << budget.threads() << " threads), loss " << summary.final_loss << "; ";
+  std::ofstream discard;  // never opened: ranks other than 0 print nothing
+  std::ostream& out = config.rank == 0 ? std::cout : discard;
+  const stages::TrainSummary summary =
+      stages::run_training(config, out, step_loop(config, budget.threads()));
+  out << "trained steps " << summary.first_step << ".." << summary.last_step << " of "
+      << config.steps << " in " << summary.seconds << " s (" << summary.pairs_per_second
+      << " pairs/s, " << budget.threads() << " threads), loss " << summary.final_loss << "; ";
   if (summary.weights.empty()) {
-    std::cout << "checkpoint in " << config.out << ", continue with --resume\n";
+    out << "checkpoint in " << config.out << ", continue with --resume\n";
   } else {
-    std::cout << "weights written to " << summary.weights << "\n";
+    out << "weights written to " << summary.weights << "\n";
   }
 }
 
@@ -95,6 +160,7 @@ void add_train_command(CLI::App& app) {
   command->add_option("--momentum", c.momentum, "teacher EMA momentum")->capture_default_str();
   add_ablation_flags(command, *args);
   add_run_options(command, c);
+  add_distributed_options(command, *args);
   command->callback([args] {
     stages::TrainConfig config = args->config;
     config.data.clear();
@@ -106,7 +172,11 @@ void add_train_command(CLI::App& app) {
     }
     stages::parse_crop(args->crop, config);
     config.augment = !args->no_augment;
-    run_train(config);
+    if (args->nproc > 0) {
+      launch_ranks(config, args->nproc);
+    } else {
+      run_train(config);
+    }
   });
 }
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/core.hpp>
 #include <set>
 #include <stdexcept>
 
@@ -68,6 +69,49 @@ TEST(TrainingData, MergesRootsAndSamplesReproducibly) {
   ASSERT_EQ(clips.size(), 2u);
   EXPECT_EQ(clips[1].student_right.size(), 4u);
   EXPECT_EQ(draw_pairs(dataset, sampler, rng, 3, crop).size(), 3u);
+}
+
+bool same_image(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+// Data-parallel sharding: two processes drawing halves of a batch of 4 get exactly the samples,
+// crops and augmentation of one process drawing all 4, and their generators stay in step.
+TEST(TrainingData, ShardsOfABatchAreTheSamplesOfTheWholeBatch) {
+  const std::string dir = synthetic_directory("training_data_shards", 6);
+  Dataset dataset = open_training_data({dir}, "auto");
+  const TrainingSampler sampler(dataset, 3);
+  AugmentOptions augment;
+  augment.crop_height = 32;
+  augment.crop_width = 64;
+  TrainingRng whole(5), rank0(5), rank1(5);
+  for (int step = 0; step < 2; ++step) {
+    const std::vector<TrainingPair> all = draw_pairs(dataset, sampler, whole, 4, augment);
+    std::vector<TrainingPair> shards =
+        draw_pairs(dataset, sampler, rank0, batch_shard(2, 0), augment);
+    for (TrainingPair& pair : draw_pairs(dataset, sampler, rank1, batch_shard(2, 1), augment)) {
+      shards.push_back(pair);
+    }
+    ASSERT_EQ(shards.size(), 4u);
+    for (std::size_t j = 0; j < 4; ++j) {
+      EXPECT_TRUE(same_image(all[j].left, shards[j].left)) << "step " << step << " sample " << j;
+      EXPECT_TRUE(same_image(all[j].right, shards[j].right)) << "step " << step << " sample " << j;
+      EXPECT_TRUE(same_image(all[j].disparity, shards[j].disparity)) << "sample " << j;
+    }
+    EXPECT_FALSE(same_image(all[0].left, all[1].left));  // samples of a batch differ
+    const std::vector<TrainingClip> clips = draw_clips(dataset, sampler, whole, 2, augment);
+    const std::vector<TrainingClip> second =
+        draw_clips(dataset, sampler, rank1, batch_shard(1, 1), augment);
+    draw_clips(dataset, sampler, rank0, batch_shard(1, 0), augment);
+    ASSERT_EQ(second.size(), 1u);
+    for (std::size_t t = 0; t < 3; ++t) {
+      EXPECT_TRUE(same_image(clips[1].student_left[t], second[0].student_left[t])) << t;
+      EXPECT_TRUE(same_image(clips[1].teacher_right[t], second[0].teacher_right[t])) << t;
+    }
+    EXPECT_EQ(whole.state(), rank0.state());
+    EXPECT_EQ(rank0.state(), rank1.state());
+  }
+  EXPECT_THROW(batch_shard(2, -1), std::invalid_argument);
 }
 
 TEST(TrainingData, ErrorsNameTheRootAndTheRule) {

@@ -24,8 +24,12 @@ predict() {  # predict NAME infer-args...
 
 predict sgbm --matcher sgbm
 predict ip --weights "$work/pretrain/weights.safetensors" --mode ip
+predict ip_fvp --weights "$work/pretrain/weights.safetensors" --mode fvp  # fusion at identity
 predict i2v_fvp --weights "$work/i2v/weights.safetensors" --mode fvp
+predict i2v_student_fvp --weights "$work/i2v/student.safetensors" --mode fvp
 predict v2v_fvp --weights "$work/v2v/weights.safetensors" --mode fvp
+predict v2v_student_fvp --weights "$work/v2v/student.safetensors" --mode fvp
+predict v2v_ip --weights "$work/v2v/weights.safetensors" --mode ip
 predict v2v_bidirectional --weights "$work/v2v/weights.safetensors" --mode bidirectional
 [ -f "$work/embedded.safetensors" ] &&
   predict v2v_int8_fvp --weights "$work/embedded.safetensors" --mode fvp
@@ -36,3 +40,4 @@ compare() {  # compare A B: paired tests of A against B over frames
 }
 compare v2v_fvp i2v_fvp
 compare i2v_fvp ip
+compare v2v_fvp ip

@@ -2,7 +2,7 @@
 # Trains the embedded checkpoint (data/weights/) with the project's own commands: synthetic
 # training video, then pretrain -> I2V -> V2V on the small preset, sized to about an hour on a
 # 2-core CPU. The paper's settings are kept where the CPU allows (AdamW, one-cycle lr 2e-4,
-# clips of 4, EMA 0.999, ST-CFM eps 10 / tau 1); what is cut for time is said where it is cut.
+# clips of 4, ST-CFM eps 10 / tau 1); what is cut for time is said where it is cut.
 #
 # usage: tools/train_embedded_checkpoint.sh [WORK_DIR]   (default: out/embedded_training)
 # Needs a built binary (tools/setup.sh); the binary is copied first so that rebuilding the
@@ -38,6 +38,10 @@ stage() {  # stage NAME extra-args...: runs one stage, resuming when a checkpoin
 }
 
 stage pretrain --preset small --steps 1000 --batch 2 --seed 1
-stage i2v --init "$work/pretrain/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 2
-stage v2v --init "$work/i2v/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 3
+# EMA momentum 0.99 instead of the paper's 0.999: over 100 steps a 0.999 teacher keeps 90% of its
+# initial weights (0.999^100) and would export almost the pretrained model; 0.99 keeps 37%.
+stage i2v --init "$work/pretrain/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 2 \
+  --momentum 0.99
+stage v2v --init "$work/i2v/weights.safetensors" --steps 100 --batch 1 --clip 4 --seed 3 \
+  --momentum 0.99
 echo "weights: $work/pretrain, $work/i2v, $work/v2v (weights.safetensors each)"

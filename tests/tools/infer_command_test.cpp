@@ -170,5 +170,30 @@ TEST(InferCommand, WithoutInputRunsTheEmbeddedSample) {
   EXPECT_TRUE(fs::is_regular_file(out + "/run.json"));
 }
 
+// Without --matcher and --weights, `infer` runs the network with the committed checkpoint
+// (data/weights/), and on the sample it beats SGBM (README: the first command).
+TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
+  const std::string sample = tistsl::testing::source_dir() + "/data/sample_video";
+  const std::string weights =
+      tistsl::testing::source_dir() + "/data/weights/tistsl_small_synthetic_int8.safetensors";
+  ASSERT_TRUE(fs::is_directory(sample)) << sample;
+  ASSERT_TRUE(fs::is_regular_file(weights)) << weights << " is committed with the project";
+  const std::string out = tistsl::testing::scratch_dir("infer_embedded");
+  const CommandResult network = run_tistsl("infer --no-video --threads 2 --out " + out + "/tis");
+  ASSERT_EQ(network.status, 0) << network.output;
+  EXPECT_NE(network.output.find("the embedded checkpoint (trained on synthetic video only)"),
+            std::string::npos)
+      << network.output;
+  const nlohmann::json tis = read_json(out + "/tis/run.json");
+  EXPECT_EQ(tis["matcher"]["name"], "tis") << tis.dump();
+  const CommandResult sgbm =
+      run_tistsl("infer --matcher sgbm --no-video --threads 2 --out " + out + "/sgbm");
+  ASSERT_EQ(sgbm.status, 0) << sgbm.output;
+  const double tis_epe = tis["ground_truth"]["epe_px"].get<double>();
+  const double sgbm_epe = read_json(out + "/sgbm/run.json")["ground_truth"]["epe_px"].get<double>();
+  std::cout << "sample EPE: embedded checkpoint " << tis_epe << " px, SGBM " << sgbm_epe << " px\n";
+  EXPECT_LT(tis_epe, sgbm_epe);
+}
+
 }  // namespace
 }  // namespace tistsl::tools

@@ -22,6 +22,7 @@
 #include "tests/stages/training/training_fixtures.h"
 #include "tests/synthetic_test_video.h"
 #include "tests/test_paths.h"
+#include "tests/weights_equal.h"
 
 namespace tistsl::pipeline {
 namespace {
@@ -348,15 +349,7 @@ stages::TrainConfig run_config(const std::string& out) {
   return c;
 }
 
-void expect_same_weights(const std::string& a, const std::string& b) {
-  const model::SafetensorsFile x = model::read_safetensors(a);
-  const model::SafetensorsFile y = model::read_safetensors(b);
-  ASSERT_EQ(x.tensors.size(), y.tensors.size());
-  for (const auto& [key, tensor] : x.tensors) {
-    ASSERT_TRUE(y.tensors.count(key)) << key;
-    ASSERT_TRUE(torch::equal(tensor, y.tensors.at(key))) << key << " differs";
-  }
-}
+using tistsl::testing::expect_same_weights;
 
 TEST(V2VTrainingGraph, StoppedAndResumedGraphRunMatchesTheUninterruptedOne) {
   const stages::StepLoop graph = [](stages::TrainingSteps& s) { run_v2v_graph(s, two_threads()); };

@@ -16,6 +16,7 @@
 #include "stages/training/training_log.h"
 #include "tests/synthetic_test_video.h"
 #include "tests/test_paths.h"
+#include "tests/weights_equal.h"
 #include "tests/tools/tistsl_process.h"
 
 namespace tistsl::tools {
@@ -52,15 +53,7 @@ const std::string& uninterrupted_run() {
   return out;
 }
 
-void expect_same_weights(const std::string& a, const std::string& b) {
-  const model::SafetensorsFile x = model::read_safetensors(a);
-  const model::SafetensorsFile y = model::read_safetensors(b);
-  ASSERT_EQ(x.tensors.size(), y.tensors.size());
-  for (const auto& [key, tensor] : x.tensors) {
-    ASSERT_TRUE(y.tensors.count(key)) << key;
-    ASSERT_TRUE(torch::equal(tensor, y.tensors.at(key))) << key << " differs";
-  }
-}
+using tistsl::testing::expect_same_weights;
 
 std::size_t line_count(const std::string& path) {
   std::ifstream in(path);

@@ -39,6 +39,10 @@ add_library(tistsl_data
   synth/deforming_surface.cpp
   synth/camera_path.cpp
   synth/tissue_texture.cpp
+  synth/instruments.cpp
+  synth/smoke.cpp
+  synth/sensor_model.cpp
+  synth/synth_domain.cpp
   synth/synthetic_video.cpp
   synth/synth_writer.cpp
   # eval/: metrics and statistics

@@ -50,6 +50,7 @@ add_executable(tistsl_data_tests
   stages/synth/synthetic_video_test.cpp
   stages/synth/deforming_surface_test.cpp
   stages/synth/synth_writer_test.cpp
+  stages/synth/synth_realism_test.cpp
   # eval/
   stages/eval/disparity_metrics_test.cpp
   stages/eval/codd_fixture_test.cpp

@@ -58,6 +58,33 @@ void validate_synth_options(const SynthOptions& o) {
           o.highlight_strength);
   require(finite_in(o.low_texture_fraction, 0.0, 1.0), "low_texture_fraction", "in [0, 1]",
           o.low_texture_fraction);
+  require(o.palette == "pink" || o.palette == "liver" || o.palette == "pale", "palette",
+          "pink, liver or pale", o.palette);
+  require(o.lighting == "white" || o.lighting == "warm" || o.lighting == "cool", "lighting",
+          "white, warm or cool", o.lighting);
+  require(finite_in(o.light_motion_mm, 0.0, o.min_depth_mm / 4.0), "light_motion_mm",
+          "in [0, min_depth_mm / 4] mm", o.light_motion_mm);
+  require(finite_in(o.vignetting, 0.0, 0.9), "vignetting", "in [0, 0.9]", o.vignetting);
+  require(finite_in(o.noise_sigma, 0.0, 64.0), "noise_sigma", "in [0, 64] grey levels",
+          o.noise_sigma);
+  require(finite_in(o.shot_noise, 0.0, 4.0), "shot_noise", "in [0, 4]", o.shot_noise);
+  require(finite_in(o.exposure_flicker, 0.0, 1.0), "exposure_flicker", "in [0, 1]",
+          o.exposure_flicker);
+  require(finite_in(o.white_balance_flicker, 0.0, 1.0), "white_balance_flicker", "in [0, 1]",
+          o.white_balance_flicker);
+  require(o.instruments >= 0 && o.instruments <= 4, "instruments", "in [0, 4]", o.instruments);
+  require(finite_in(o.instrument_radius_mm, 0.1, o.min_depth_mm / 8.0), "instrument_radius_mm",
+          "in [0.1, min_depth_mm / 8] mm", o.instrument_radius_mm);
+  require(finite_in(o.smoke_density, 0.0, 1.0), "smoke_density", "in [0, 1]", o.smoke_density);
+  require(finite_in(o.motion_blur, 0.0, 1.0), "motion_blur", "in [0, 1]", o.motion_blur);
+  require(o.blur_samples >= 2 && o.blur_samples <= 16, "blur_samples", "in [2, 16]",
+          o.blur_samples);
+  require(o.label_every >= 1, "label_every", ">= 1", o.label_every);
+}
+
+bool synth_frame_labelled(const SynthOptions& options, int t) {
+  if (options.label_first) return t == 0;
+  return t % options.label_every == 0;
 }
 
 }  // namespace tistsl::stages

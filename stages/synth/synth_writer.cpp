@@ -57,7 +57,11 @@ void check_target(const fs::path& target, bool force) {
 
 nlohmann::json options_json(const SynthOptions& o, const SyntheticVideo& video) {
   nlohmann::json names = nlohmann::json::array();
-  for (int t = 0; t < o.frames; ++t) names.push_back(synth_frame_name(t));
+  nlohmann::json labelled = nlohmann::json::array();
+  for (int t = 0; t < o.frames; ++t) {
+    names.push_back(synth_frame_name(t));
+    if (synth_frame_labelled(o, t)) labelled.push_back(synth_frame_name(t));
+  }
   return {{"generator", "tistsl synth"},
           {"width_px", o.width},
           {"height_px", o.height},
@@ -75,8 +79,26 @@ nlohmann::json options_json(const SynthOptions& o, const SyntheticVideo& video) 
           {"deformation_period_frames", o.deformation_period},
           {"highlight_strength", o.highlight_strength},
           {"low_texture_fraction", o.low_texture_fraction},
+          {"palette", o.palette},
+          {"lighting", o.lighting},
+          {"light_motion_mm", o.light_motion_mm},
+          {"vignetting", o.vignetting},
+          {"noise_sigma_grey", o.noise_sigma},
+          {"shot_noise", o.shot_noise},
+          {"exposure_flicker", o.exposure_flicker},
+          {"white_balance_flicker", o.white_balance_flicker},
+          {"instruments", o.instruments},
+          {"instrument_radius_mm", o.instrument_radius_mm},
+          {"smoke_density", o.smoke_density},
+          {"motion_blur", o.motion_blur},
+          {"blur_samples", o.blur_samples},
+          {"label_every", o.label_every},
+          {"label_first", o.label_first},
+          {"labelled_frames", labelled},
           {"relief_scale", video.relief_scale()},
-          {"occlusions", "none; disparity 0 where the match falls outside the right image"},
+          {"occlusions",
+           "instruments only (occluded tissue keeps its disparity); disparity 0 where the match "
+           "falls outside the right image"},
           {"frame_names", names}};
 }
 
@@ -92,23 +114,43 @@ void write_calibration_file(const fs::path& path, const SyntheticVideo& video) {
   write_calibration(path.string(), calibration);
 }
 
+// Flow only with every frame labelled: a sparsely labelled video is a training video, and
+// SCARED's carry no flow either.
+bool writes_flow(const SynthOptions& o, bool compact) {
+  return !compact && !o.label_first && o.label_every == 1;
+}
+
+void write_mask(const fs::path& dir, const std::string& folder, const std::string& name,
+                const cv::Mat& mask) {
+  encode_image_file_atomic((dir / folder / (name + ".png")).string(), "PNG", ".png", mask);
+}
+
 void write_frames(const fs::path& dir, const SyntheticVideo& video, bool compact) {
-  make_directory(dir / "left", dir);
-  make_directory(dir / "right", dir);
-  make_directory(dir / "disparity", dir);
-  if (!compact) make_directory(dir / "flow", dir);
-  for (int t = 0; t < video.options().frames; ++t) {
+  const SynthOptions& o = video.options();
+  for (const char* folder : {"left", "right", "disparity", "highlight", "low_texture"}) {
+    make_directory(dir / folder, dir);
+  }
+  if (o.instruments > 0) make_directory(dir / "instrument", dir);
+  if (writes_flow(o, compact)) make_directory(dir / "flow", dir);
+  for (int t = 0; t < o.frames; ++t) {
     const SynthFrame frame = video.render(t);
     const std::string name = synth_frame_name(t);
     encode_image_file_atomic((dir / "left" / (name + ".png")).string(), "PNG", ".png", frame.left);
     encode_image_file_atomic((dir / "right" / (name + ".png")).string(), "PNG", ".png",
                              frame.right);
-    if (compact) {
-      write_png16_disparity((dir / "disparity" / (name + ".png")).string(), frame.disparity);
-      continue;
+    write_mask(dir, "highlight", name, frame.highlight);
+    write_mask(dir, "low_texture", name, frame.low_texture);
+    if (o.instruments > 0) write_mask(dir, "instrument", name, frame.instrument);
+    if (synth_frame_labelled(o, t)) {
+      if (compact) {
+        write_png16_disparity((dir / "disparity" / (name + ".png")).string(), frame.disparity);
+      } else {
+        write_pfm((dir / "disparity" / (name + ".pfm")).string(), frame.disparity);
+      }
     }
-    write_pfm((dir / "disparity" / (name + ".pfm")).string(), frame.disparity);
-    if (!frame.flow.empty()) write_flo((dir / "flow" / (name + ".flo")).string(), frame.flow);
+    if (writes_flow(o, compact) && !frame.flow.empty()) {
+      write_flo((dir / "flow" / (name + ".flo")).string(), frame.flow);
+    }
   }
 }
 

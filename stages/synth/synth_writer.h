@@ -1,9 +1,14 @@
 // Writes a synthetic stereo video (stages/synth/synthetic_video.h) as a video directory that
 // open_stereo_directory() reads back with its ground truth and calibration:
 //   DIR/left/NAME.png, DIR/right/NAME.png  8-bit BGR PNG, NAME = synth_frame_name(t)
-//   DIR/disparity/NAME.pfm                 left disparity, px, 0 = unknown (match outside)
+//   DIR/disparity/NAME.pfm                 left disparity, px, 0 = unknown (match outside); only
+//                                          for the labelled frames (label_every, label_first)
 //   DIR/flow/NAME.flo                      forward flow of the left view from NAME to the next
-//                                          frame, px; none for the last frame
+//                                          frame, px; none for the last frame, and no folder
+//                                          when the labels are sparse
+//   DIR/highlight/NAME.png                 8-bit masks, 255 = yes: specular highlight (left
+//   DIR/low_texture/NAME.png               pixel or its match), flat-texture tissue, and
+//   DIR/instrument/NAME.png                instrument (only when there are instruments)
 //   DIR/calibration.yaml                   rectified: K1 = K2, D = 0, R = I, T = (-B, 0, 0) mm,
 //                                          image_size (stages/geometry/calibration.h)
 //   DIR/synth.json                         every option (units in the names), the focal length

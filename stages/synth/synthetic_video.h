@@ -1,13 +1,18 @@
 // A synthetic stereo endoscopy video with exact ground truth: a textured, breathing and sliding
 // organ-like surface (stages/synth/deforming_surface.h) seen by a moving rectified stereo pinhole
 // rig (stages/synth/camera_path.h), lit by a light at the rig with view-dependent (Blinn-Phong)
-// specular highlights that move between the two views, and with low-texture patches.
+// specular highlights that move between the two views, and with low-texture patches. The
+// options of SynthOptions' realism block add what makes real endoscopy hard: palette and lighting
+// families, a drifting light, instruments (stages/synth/instruments.h), smoke
+// (stages/synth/smoke.h), motion blur, and the sensor's flicker and noise
+// (stages/synth/sensor_model.h).
 //
 // Every pixel is ray-cast to its material point on the surface, so the ground truth is exact:
 // the left disparity is where the same material point projects in the right view (f * B / Z) and
 // the forward flow is where it projects in the left view of the next frame. The surface's slope
-// is bounded so that it never hides part of itself (no occlusions); the only unknown ground truth
-// is disparity whose match falls outside the right image (marked 0). Flow is given for every
+// is bounded so that it never hides part of itself; instruments are the only occluders (tissue
+// hidden from the right view keeps its exact disparity). The only unknown ground truth is
+// disparity whose match falls outside the right image (marked 0). Flow is given for every
 // pixel, also when the point leaves the image in the next frame.
 // Camera: focal length synth_focal_px(options), principal point at the image centre
 // ((width - 1) / 2, (height - 1) / 2), pixel centres at integer coordinates; right camera at
@@ -34,6 +39,9 @@ struct SynthFrame {
                       // the last frame
   cv::Mat highlight;  // CV_8UC1, 255 where a specular highlight adds more than 2 grey levels to
                       // the left pixel or to its match in the right view, else 0
+  cv::Mat instrument;        // CV_8UC1, 255 where the left pixel shows an instrument, else 0
+  cv::Mat right_instrument;  // CV_8UC1, the same for the right view
+  cv::Mat low_texture;       // CV_8UC1, 255 where the left pixel shows a flat-texture patch
 };
 
 class SyntheticVideo {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace tistsl::stages {
@@ -10,9 +11,16 @@ namespace {
 
 constexpr double kFlatBlend = 0.04;  // width of the blend at a low-texture patch's border
 
-const cv::Vec3d kPink(0.40, 0.44, 0.86);    // BGR
-const cv::Vec3d kDeep(0.20, 0.17, 0.60);    // BGR
-const cv::Vec3d kVessel(0.20, 0.07, 0.36);  // BGR
+// The palette families (SynthOptions::palette), BGR: the light tone, the deep tone, vessels.
+struct Palette {
+  cv::Vec3d light, deep, vessel;
+};
+
+Palette palette_of(const std::string& name) {
+  if (name == "liver") return {{0.16, 0.22, 0.62}, {0.08, 0.09, 0.40}, {0.10, 0.04, 0.22}};
+  if (name == "pale") return {{0.55, 0.72, 0.92}, {0.38, 0.52, 0.80}, {0.30, 0.16, 0.50}};
+  return {{0.40, 0.44, 0.86}, {0.20, 0.17, 0.60}, {0.20, 0.07, 0.36}};  // pink
+}
 
 double smoothstep(double low, double high, double x) {
   const double t = std::clamp((x - low) / (high - low), 0.0, 1.0);
@@ -36,6 +44,10 @@ TissueTexture::TissueTexture(const SynthOptions& options, uint64_t seed)
       capillaries_(seed ^ 0x4444),
       mask_(seed ^ 0x5555),
       wet_(seed ^ 0x6666) {
+  const Palette palette = palette_of(options.palette);
+  light_ = palette.light;
+  deep_ = palette.deep;
+  vessel_ = palette.vessel;
   // The mask's quantile at the requested share, measured over what the camera sees at mid depth
   // (the mask varies slowly, so a global quantile could leave the view all flat or all textured).
   if (options.low_texture_fraction <= 0.0) {
@@ -83,13 +95,13 @@ cv::Vec3d TissueTexture::albedo(const cv::Vec2d& material) const {
   const double v = material[1] / cell_mm_;
   const double texture = 1.0 - 0.96 * flatness(material);
   const double tone = tone_.fractal(u / 24.0, v / 24.0, 2, 0.5);
-  cv::Vec3d colour = kPink + smoothstep(0.25, 0.75, tone) * (kDeep - kPink);
+  cv::Vec3d colour = light_ + smoothstep(0.25, 0.75, tone) * (deep_ - light_);
   const double detail = detail_.fractal(u / 8.0, v / 8.0, 4, 0.65) - 0.5;
   colour *= 1.0 + 0.9 * texture * detail;
   const double vessel = ridge_line(vessels_.fractal(u / 20.0, v / 20.0, 3, 0.45), 0.035);
   const double capillary = ridge_line(capillaries_.fractal(u / 9.0, v / 9.0, 2, 0.5), 0.05);
   const double dark = texture * std::min(1.0, 0.75 * vessel + 0.35 * capillary);
-  colour += dark * (kVessel - colour);
+  colour += dark * (vessel_ - colour);
   for (int c = 0; c < 3; ++c) colour[c] = std::clamp(colour[c], 0.0, 1.0);
   return colour;
 }

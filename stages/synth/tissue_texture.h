@@ -1,5 +1,5 @@
-// The procedural colour of the synthetic tissue, a function of material coordinates (mm): reddish
-// organ tones varying slowly, fine multi-octave detail, a network of dark vessels, and patches of
+// The procedural colour of the synthetic tissue, a function of material coordinates (mm): organ
+// tones of the palette family (SynthOptions::palette) varying slowly, fine multi-octave detail, a network of dark vessels, and patches of
 // low texture (smooth colour only, no detail, no vessels) where stereo and flow are ambiguous,
 // covering about low_texture_fraction of what the camera sees.
 //
@@ -36,6 +36,7 @@ class TissueTexture {
   double cell_mm_;         // lattice spacing of the finest detail, mm
   double flat_threshold_;  // mask noise below this is flat
   ValueNoise tone_, detail_, vessels_, capillaries_, mask_, wet_;
+  cv::Vec3d light_, deep_, vessel_;  // the palette's colours, BGR
 };
 
 }  // namespace tistsl::stages

@@ -15,6 +15,8 @@ struct SynthCommandOptions {
   stages::SynthOptions synth;  // the scene, camera and rendering parameters
   bool force = false;          // replace a non-empty output directory
   bool compact = false;        // disparity as PNG16, no flow (small enough to commit)
+  std::string domain;          // "source" | "target": preset of the appearance options; flags
+                               // given explicitly override it; empty = the clean defaults
 };
 
 // Registers the subcommand on `app`; its callback runs run_synth.

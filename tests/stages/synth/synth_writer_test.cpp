@@ -73,8 +73,9 @@ TEST(SynthWriter, WritesTheVideoDirectoryLayout) {
   }
   EXPECT_EQ(names_in(dir / "flow"),
             (std::vector<std::string>{"frame_000000.flo", "frame_000001.flo"}));
-  EXPECT_EQ(names_in(dir), (std::vector<std::string>{"calibration.yaml", "disparity", "flow",
-                                                     "left", "right", "synth.json"}));
+  EXPECT_EQ(names_in(dir),
+            (std::vector<std::string>{"calibration.yaml", "disparity", "flow", "highlight", "left",
+                                      "low_texture", "right", "synth.json"}));
   EXPECT_EQ(names_in(dir.parent_path()), std::vector<std::string>{"video"}) << "temporary left";
   const auto json = nlohmann::json::parse(bytes_of(dir / "synth.json"));
   EXPECT_EQ(json.at("seed").get<uint64_t>(), 3u);
@@ -102,14 +103,16 @@ TEST(SynthWriter, SameSeedGivesIdenticalFilesAndAnotherSeedDifferent) {
   write_synthetic_video((root / "b").string(), tiny_options(5), false);
   write_synthetic_video((root / "c").string(), tiny_options(6), false);
   const auto a = tree(root / "a");
-  ASSERT_EQ(a.size(), 3u * 3u + 2u + 2u);
+  // 3 frames of left, right, disparity and two masks; 2 flows; calibration and synth.json.
+  ASSERT_EQ(a.size(), 3u * 5u + 2u + 2u);
   EXPECT_TRUE(a == tree(root / "b"));
   const auto c = tree(root / "c");
   ASSERT_EQ(c.size(), a.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     if (a[i].first == "calibration.yaml") {
       EXPECT_EQ(a[i].second, c[i].second) << "the geometry does not depend on the seed";
-    } else {
+    } else if (a[i].first.rfind("highlight", 0) != 0 && a[i].first.rfind("low_texture", 0) != 0) {
+      // (A tiny frame's masks may be empty for both seeds.)
       EXPECT_NE(a[i].second, c[i].second) << a[i].first;
     }
   }
@@ -165,6 +168,47 @@ TEST(SynthWriter, CompactStoresDisparityAsPng16WithoutFlow) {
   // round(256 d) / 256 is within half a step of d; the exact map is not a multiple of 1/256.
   EXPECT_LE(cv::norm(frame.disparity, expected.disparity, cv::NORM_INF), 0.5 / 256 + 1e-6);
   EXPECT_GT(cv::norm(frame.disparity, expected.disparity, cv::NORM_INF), 0.0);
+}
+
+TEST(SynthWriter, SparseLabelsWriteOnlyTheKeyframesDisparityAndNoFlow) {
+  const fs::path root = scratch_dir("synth_writer_sparse");
+  SynthOptions options = tiny_options();
+  options.frames = 7;
+  options.label_every = 3;
+  write_synthetic_video((root / "every3").string(), options, false);
+  EXPECT_EQ(names_in(root / "every3" / "disparity"),
+            (std::vector<std::string>{"frame_000000.pfm", "frame_000003.pfm", "frame_000006.pfm"}));
+  EXPECT_FALSE(fs::exists(root / "every3" / "flow"));
+  EXPECT_EQ(names_in(root / "every3" / "left").size(), 7u);
+  options.label_first = true;
+  write_synthetic_video((root / "first").string(), options, false);
+  EXPECT_EQ(names_in(root / "first" / "disparity"), std::vector<std::string>{"frame_000000.pfm"});
+  const auto json = nlohmann::json::parse(bytes_of(root / "first" / "synth.json"));
+  EXPECT_EQ(json.at("labelled_frames"), nlohmann::json::array({"frame_000000"}));
+  // The reader sees one labelled frame among seven.
+  const SequencePtr sequence = open_stereo_directory((root / "first").string());
+  ASSERT_EQ(sequence->size(), 7u);
+  EXPECT_FALSE(sequence->read(0).disparity.empty());
+  EXPECT_TRUE(sequence->read(4).disparity.empty());
+}
+
+TEST(SynthWriter, MasksAreWrittenBesideTheFrames) {
+  const fs::path dir = fs::path(scratch_dir("synth_writer_masks")) / "video";
+  SynthOptions options = tiny_options();
+  options.width = 160;
+  options.height = 128;
+  options.instruments = 2;
+  write_synthetic_video(dir.string(), options, false);
+  const SynthFrame frame = SyntheticVideo(options).render(1);
+  for (const auto& [folder, mask] : {std::pair<std::string, cv::Mat>{"highlight", frame.highlight},
+                                     {"low_texture", frame.low_texture},
+                                     {"instrument", frame.instrument}}) {
+    const cv::Mat written =
+        cv::imread((dir / folder / "frame_000001.png").string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(written.type(), CV_8UC1) << folder;
+    EXPECT_EQ(cv::norm(written, mask, cv::NORM_INF), 0.0) << folder;
+  }
+  EXPECT_GT(cv::countNonZero(frame.instrument), 0);
 }
 
 TEST(SynthWriter, RefusesANonEmptyDirectoryUnlessForced) {

@@ -9,8 +9,13 @@
 #include <string>
 #include <vector>
 
+#include "tests/stages/synth/image_warp.h"
+
 namespace tistsl::stages {
 namespace {
+
+using testing::mean_abs_difference;
+using testing::sample_shifted;
 
 SynthOptions small_options() {
   SynthOptions options;
@@ -21,27 +26,7 @@ SynthOptions small_options() {
   return options;
 }
 
-// Mean absolute difference over the pixels where `mask` is non-zero, all channels, grey levels.
-double mean_abs_difference(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
-  cv::Mat difference;
-  cv::absdiff(a, b, difference);
-  const cv::Scalar mean = cv::mean(difference, mask);
-  return (mean[0] + mean[1] + mean[2]) / 3.0;
-}
 
-// `image` sampled at (x + dx(x, y), y + dy(x, y)), bilinear, 0 outside.
-cv::Mat sample_shifted(const cv::Mat& image, const cv::Mat& dx, const cv::Mat& dy) {
-  cv::Mat map_x(image.size(), CV_32FC1), map_y(image.size(), CV_32FC1);
-  for (int y = 0; y < image.rows; ++y) {
-    for (int x = 0; x < image.cols; ++x) {
-      map_x.at<float>(y, x) = x + dx.at<float>(y, x);
-      map_y.at<float>(y, x) = y + (dy.empty() ? 0.0f : dy.at<float>(y, x));
-    }
-  }
-  cv::Mat out;
-  cv::remap(image, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-  return out;
-}
 
 struct WarpCheck {
   double error;     // mean |reference - warped|, grey levels

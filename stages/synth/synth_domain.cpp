@@ -20,6 +20,7 @@ SynthOptions apply_synth_domain(const std::string& domain, SynthOptions base) {
     base.exposure_flicker = clean.exposure_flicker;
     base.white_balance_flicker = clean.white_balance_flicker;
     base.instruments = clean.instruments;
+    base.instrument_radius_mm = clean.instrument_radius_mm;
     base.smoke_density = clean.smoke_density;
     base.motion_blur = clean.motion_blur;
     return base;
@@ -30,7 +31,7 @@ SynthOptions apply_synth_domain(const std::string& domain, SynthOptions base) {
     base.palette = "liver";
     base.lighting = "warm";
     base.highlight_strength = 1.5;
-    base.low_texture_fraction = 0.35;
+    base.low_texture_fraction = 0.3;
     base.light_motion_mm = 3.0;
     base.vignetting = 0.35;
     base.noise_sigma = 3.0;
@@ -38,7 +39,8 @@ SynthOptions apply_synth_domain(const std::string& domain, SynthOptions base) {
     base.exposure_flicker = 0.08;
     base.white_balance_flicker = 0.03;
     base.instruments = 2;
-    base.smoke_density = 0.5;
+    base.instrument_radius_mm = 1.0;
+    base.smoke_density = 0.25;
     base.motion_blur = 0.0;
     return base;
   }

@@ -47,6 +47,7 @@ add_library(tistsl_data
   synth/synth_writer.cpp
   # eval/: metrics and statistics
   eval/disparity_metrics.cpp
+  eval/confidence_metrics.cpp
   eval/dynamic_stereo_metrics.cpp
   eval/depth_metrics.cpp
   eval/sequence_evaluator.cpp

@@ -53,6 +53,7 @@ add_executable(tistsl_data_tests
   stages/synth/synth_realism_test.cpp
   # eval/
   stages/eval/disparity_metrics_test.cpp
+  stages/eval/confidence_metrics_test.cpp
   stages/eval/codd_fixture_test.cpp
   stages/eval/dynamic_stereo_metrics_test.cpp
   stages/eval/depth_metrics_test.cpp

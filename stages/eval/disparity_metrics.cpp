@@ -31,7 +31,7 @@ void require_finite(float value, int x, int y, const std::string& name) {
 struct Valid {
   float low;
   float high;
-  bool operator()(float g) const { return g > low && g < high; }  // false for NaN
+  bool operator()(float g) const { return valid_ground_truth(g, low, high); }
 };
 
 // Nearest source pixel of (x, y) under the flow; false when it falls outside the image.

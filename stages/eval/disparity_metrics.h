@@ -83,6 +83,12 @@ PairErrors codd_pair_errors(const cv::Mat& prediction_prev, const cv::Mat& groun
 // (x', y') falls outside. Throws std::invalid_argument for other types or sizes.
 cv::Mat warp_nearest(const cv::Mat& image, const cv::Mat& flow);
 
+// CODD's ground-truth rule: valid when min_disparity < g < max_disparity (false for NaN, and for
+// inf with a finite max). Shared with the confidence metrics so both count the same pixels.
+inline bool valid_ground_truth(float g, float min_disparity, float max_disparity) {
+  return g > min_disparity && g < max_disparity;
+}
+
 // Throws std::invalid_argument("NAME must be a non-empty CV_32FC1 map, got ...") otherwise.
 void require_disparity_map(const cv::Mat& map, const std::string& name);
 

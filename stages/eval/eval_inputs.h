@@ -22,6 +22,7 @@ struct FileSequence {
 extern const std::vector<std::string> kDisparityExtensions;  // .pfm .png .tif .tiff
 extern const std::vector<std::string> kFlowExtensions;       // .flo
 extern const std::vector<std::string> kImageExtensions;      // .png .jpg .jpeg .bmp .ppm .tif .tiff
+extern const std::vector<std::string> kConfidenceExtensions;  // .png .pfm
 
 // The sequences in `folder` (see above), in natural order of their names. `what` names the folder
 // in errors: throws std::runtime_error("WHAT folder 'X': ...") when it is missing, not a folder,
@@ -35,5 +36,12 @@ std::vector<FileSequence> list_file_sequences(const std::string& folder,
 // Throws std::runtime_error naming the file and the rule when it cannot be read, has another
 // extension or more than one channel.
 cv::Mat read_disparity_file(const std::string& path);
+
+// Reads a confidence map W in [0, 1] as CV_32FC1 by extension: .png with 8-bit (v / 255) or
+// 16-bit samples (v / 65535, what `tistsl infer --mode bidirectional` writes to confidence/), or
+// .pfm whose every value is finite and within [0, 1]. Throws std::runtime_error("confidence
+// 'PATH': RULE") when it cannot be read, has another extension, more than one channel, another
+// sample depth or a value outside the rule (its position named).
+cv::Mat read_confidence_file(const std::string& path);
 
 }  // namespace tistsl::stages

@@ -1,11 +1,15 @@
 #include "stages/eval/folder_evaluation.h"
 
+#include <filesystem>
+#include <map>
 #include <stdexcept>
 
 #include "stages/eval/eval_inputs.h"
 #include "stages/io/flo.h"
 
 namespace tistsl::stages {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -31,7 +35,7 @@ void require_same_names(const std::vector<FileSequence>& a, const std::vector<Fi
 
 SequenceFiles pair_up(const FileSequence& predictions, const FileSequence& truths,
                       const FileSequence* flows) {
-  SequenceFiles files{predictions.name, predictions.files, truths.files, {}};
+  SequenceFiles files{predictions.name, predictions.files, truths.files, {}, {}};
   const std::size_t frames = files.predictions.size();
   if (files.ground_truths.size() != frames) {
     throw std::runtime_error("sequence '" + files.name + "': " + std::to_string(frames) +
@@ -52,8 +56,35 @@ std::string frame_label(const SequenceFiles& files, std::size_t i) {
   return "sequence '" + files.name + "' frame " + std::to_string(i) + ": ";
 }
 
+// The confidence file of every prediction frame: the one in `found` with the frame's file name.
+std::vector<std::string> confidences_of(const SequenceFiles& files, const FileSequence& found) {
+  std::map<std::string, std::vector<std::string>> by_stem;
+  for (const std::string& path : found.files) {
+    by_stem[fs::path(path).stem().string()].push_back(path);
+  }
+  const fs::path folder = fs::path(found.files.front()).parent_path();
+  std::vector<std::string> matched;
+  for (std::size_t i = 0; i < files.predictions.size(); ++i) {
+    const std::string& prediction = files.predictions[i];
+    const std::string stem = fs::path(prediction).stem().string();
+    const auto it = by_stem.find(stem);
+    if (it == by_stem.end()) {
+      throw std::runtime_error(frame_label(files, i) + "no confidence file '" +
+                               (folder / stem).string() + ".png' or '.pfm' for prediction '" +
+                               prediction + "'");
+    }
+    if (it->second.size() > 1) {
+      throw std::runtime_error(frame_label(files, i) + "confidence files '" + it->second[0] +
+                               "' and '" + it->second[1] + "' both match prediction '" +
+                               prediction + "'");
+    }
+    matched.push_back(it->second.front());
+  }
+  return matched;
+}
+
 struct Frame {
-  cv::Mat prediction, truth, flow;
+  cv::Mat prediction, truth, flow, confidence;
 };
 
 // Frame i of a sequence with its sizes checked; *first_size is set by frame 0.
@@ -61,7 +92,8 @@ Frame read_frame(const SequenceFiles& files, std::size_t i, cv::Size* first_size
   const std::string& pred_path = files.predictions[i];
   const std::string& truth_path = files.ground_truths.at(i);
   const std::string where = frame_label(files, i);
-  Frame frame{read_disparity_file(pred_path), read_disparity_file(truth_path), cv::Mat()};
+  Frame frame{read_disparity_file(pred_path), read_disparity_file(truth_path), cv::Mat(),
+              cv::Mat()};
   if (frame.prediction.size() != frame.truth.size()) {
     throw std::runtime_error(where + "prediction '" + pred_path + "' is " +
                              size_text(frame.prediction) + " but ground truth '" + truth_path +
@@ -80,6 +112,14 @@ Frame read_frame(const SequenceFiles& files, std::size_t i, cv::Size* first_size
       throw std::runtime_error(where + "flow '" + files.flows[i] + "' is " + size_text(frame.flow) +
                                " but ground truth '" + truth_path + "' is " +
                                size_text(frame.truth));
+    }
+  }
+  if (!files.confidences.empty()) {
+    frame.confidence = read_confidence_file(files.confidences[i]);
+    if (frame.confidence.size() != frame.truth.size()) {
+      throw std::runtime_error(where + "confidence '" + files.confidences[i] + "' is " +
+                               size_text(frame.confidence) + " but ground truth '" + truth_path +
+                               "' is " + size_text(frame.truth));
     }
   }
   return frame;
@@ -112,17 +152,41 @@ std::vector<SequenceFiles> match_sequence_files(const std::string& prediction_fo
   return matched;
 }
 
+void match_confidence_files(const std::string& folder, std::vector<SequenceFiles>* sequences) {
+  const std::vector<FileSequence> found =
+      list_file_sequences(folder, kConfidenceExtensions, "confidence");
+  // Frames given directly belong to the one sequence whatever the folders are called.
+  const bool direct = found.size() == 1 && found[0].direct && sequences->size() == 1;
+  for (SequenceFiles& files : *sequences) {
+    const FileSequence* match = direct ? &found[0] : nullptr;
+    for (const FileSequence& s : found) {
+      if (!direct && s.name == files.name) match = &s;
+    }
+    if (match == nullptr) {
+      throw std::runtime_error("confidence folder '" + folder + "': no sequence '" + files.name +
+                               "'");
+    }
+    files.confidences = confidences_of(files, *match);
+  }
+}
+
 SequenceMetrics evaluate_sequence_files(const SequenceFiles& files,
                                         const EvaluationOptions& options,
                                         const FrameObserver& observer) {
   SequenceEvaluator evaluator(files.name, options);
   SequenceFiles used = files;
   if (options.protocol == EvalProtocol::kDynamicStereo) used.flows.clear();  // pixel-aligned
+  if (!options.confidence) used.confidences.clear();
+  if (used.confidences.size() != (options.confidence ? files.predictions.size() : 0)) {
+    throw std::runtime_error("sequence '" + files.name + "': confidence is evaluated but " +
+                             std::to_string(used.confidences.size()) + " confidence files for " +
+                             std::to_string(files.predictions.size()) + " predictions");
+  }
   cv::Size first_size;
   for (std::size_t i = 0; i < files.predictions.size(); ++i) {
     const Frame frame = read_frame(used, i, &first_size);
     try {
-      evaluator.add(frame.prediction, frame.truth, frame.flow);
+      evaluator.add(frame.prediction, frame.truth, frame.flow, frame.confidence);
     } catch (const std::invalid_argument& error) {
       throw std::runtime_error(frame_label(files, i) + "'" + files.predictions[i] + "' vs '" +
                                files.ground_truths[i] + "': " + error.what());
@@ -139,7 +203,8 @@ EvaluationResult evaluate_sequence_files(const std::vector<SequenceFiles>& seque
   for (const SequenceFiles& files : sequences) {
     metrics.push_back(evaluate_sequence_files(files, options, observer));
   }
-  return summarize(std::move(metrics), options.protocol, options.depth.has_value());
+  return summarize(std::move(metrics), options.protocol, options.depth.has_value(),
+                   options.confidence.has_value());
 }
 
 }  // namespace tistsl::stages

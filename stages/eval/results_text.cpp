@@ -16,12 +16,19 @@ using nlohmann::json;
 
 json number(double value) { return std::isnan(value) ? json(nullptr) : json(value); }
 
-json values_json(const MetricValues& values, bool has_depth, double depth_mae) {
+// The six metrics, then the optional keys `result` evaluated: depth MAE, confidence.
+json values_json(const EvaluationResult& result, const MetricValues& values, double depth_mae,
+                 const ConfidenceValues& confidence) {
   json object = json::object();
   for (std::size_t key = 0; key < metric_keys().size(); ++key) {
     object[metric_keys()[key]] = number(metric_value(values, key));
   }
-  if (has_depth) object["depth_MAE_mm"] = number(depth_mae);
+  if (result.has_depth) object["depth_MAE_mm"] = number(depth_mae);
+  if (result.has_confidence) {
+    for (std::size_t key = 0; key < confidence_keys().size(); ++key) {
+      object[confidence_keys()[key]] = number(confidence_value(confidence, key));
+    }
+  }
   return object;
 }
 
@@ -101,11 +108,11 @@ std::string padded(const std::string& text, std::size_t width) {
 std::string metrics_json(const EvaluationResult& result, const MethodComparison* comparison) {
   json root;
   root["protocol"] = protocol_name(result.protocol);
-  root["summary"] = values_json(result.summary, result.has_depth, result.depth_mae_mm);
+  root["summary"] = values_json(result, result.summary, result.depth_mae_mm, result.confidence);
   json sequences = json::object(), per_frame = json::object();
   for (const SequenceMetrics& sequence : result.sequences) {
     sequences[sequence.name] =
-        values_json(sequence.values, result.has_depth, sequence.depth_mae_mm);
+        values_json(result, sequence.values, sequence.depth_mae_mm, sequence.confidence);
     per_frame[sequence.name] = per_frame_json(sequence, result.has_depth);
     per_frame[sequence.name]["frames"] = sequence.frame_count;
   }
@@ -120,22 +127,28 @@ std::string metrics_csv(const EvaluationResult& result) {
   out << "sequence,frames";
   for (const char* key : metric_keys()) out << "," << key;
   if (result.has_depth) out << ",depth_MAE_mm";
+  if (result.has_confidence) {
+    for (const char* key : confidence_keys()) out << "," << key;
+  }
   out << "\n";
   const auto row = [&](const std::string& name, std::size_t frames, const MetricValues& values,
-                       double depth) {
+                       double depth, const ConfidenceValues& confidence) {
     out << name << "," << frames;
     for (std::size_t key = 0; key < metric_keys().size(); ++key) {
       out << "," << csv_number(metric_value(values, key));
     }
     if (result.has_depth) out << "," << csv_number(depth);
+    for (std::size_t key = 0; result.has_confidence && key < confidence_keys().size(); ++key) {
+      out << "," << csv_number(confidence_value(confidence, key));
+    }
     out << "\n";
   };
   std::size_t total = 0;
   for (const SequenceMetrics& s : result.sequences) {
-    row(s.name, s.frame_count, s.values, s.depth_mae_mm);
+    row(s.name, s.frame_count, s.values, s.depth_mae_mm, s.confidence);
     total += s.frame_count;
   }
-  row("summary", total, result.summary, result.depth_mae_mm);
+  row("summary", total, result.summary, result.depth_mae_mm, result.confidence);
   return out.str();
 }
 
@@ -151,20 +164,30 @@ std::string metrics_table(const EvaluationResult& result, const MethodComparison
     out << heading;
   }
   if (result.has_depth) out << " depth_MAE_mm";
+  if (result.has_confidence) {
+    for (const char* key : confidence_keys()) {
+      std::snprintf(heading, sizeof(heading), " %18s", key);
+      out << heading;
+    }
+  }
   out << "\n";
   const auto row = [&](const std::string& name, const std::string& frames,
-                       const MetricValues& values, double depth) {
+                       const MetricValues& values, double depth,
+                       const ConfidenceValues& confidence) {
     out << padded(name, name_width + 1) << padded(frames, 6);
     for (std::size_t key = 0; key < metric_keys().size(); ++key) {
       out << " " << table_number(metric_value(values, key), 17);
     }
     if (result.has_depth) out << " " << table_number(depth, 12);
+    for (std::size_t key = 0; result.has_confidence && key < confidence_keys().size(); ++key) {
+      out << " " << table_number(confidence_value(confidence, key), 18);
+    }
     out << "\n";
   };
   for (const SequenceMetrics& s : result.sequences) {
-    row(s.name, std::to_string(s.frame_count), s.values, s.depth_mae_mm);
+    row(s.name, std::to_string(s.frame_count), s.values, s.depth_mae_mm, s.confidence);
   }
-  row("summary", "", result.summary, result.depth_mae_mm);
+  row("summary", "", result.summary, result.depth_mae_mm, result.confidence);
   if (comparison != nullptr) {
     out << "paired tests, " << comparison->name_a << " vs " << comparison->name_b << " over "
         << unit_name(comparison->unit) << " (p-values):\n";

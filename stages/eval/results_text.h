@@ -1,12 +1,15 @@
 // Evaluation results as text: JSON, CSV and a small fixed-width table for the terminal.
 //
-// JSON: {"protocol", "summary": {six keys [, "depth_MAE_mm"]}, "sequences": {"<name>": {six keys
-// [, "depth_MAE_mm"]}}, "per_frame": {"<name>": {"frames": n, "EPE_px": [...], "bad3_pct": [...],
-// "TEPE_px": [...] (one per pair (t-1, t), t >= 1), ..., "depth_MAE_mm": [...]}} and, with a
-// comparison, "comparison": {"a", "b", "unit", "<key>": {pairs, mean_a, mean_b, t_test:
-// {statistic, p_value}, wilcoxon: {method, statistic, p_value}}}. Undefined values are null.
-// CSV: header `sequence,frames,<six keys>[,depth_MAE_mm]`, one row per sequence, then `summary`;
-// undefined values are empty fields. Numbers keep 17 significant digits. Stateless, thread-safe.
+// JSON: {"protocol", "summary": {six keys [, "depth_MAE_mm"] [, four confidence keys]},
+// "sequences": {"<name>": {the same keys}}, "per_frame": {"<name>": {"frames": n, "EPE_px": [...],
+// "bad3_pct": [...], "TEPE_px": [...] (one per pair (t-1, t), t >= 1), ..., "depth_MAE_mm":
+// [...]}} and, with a comparison, "comparison": {"a", "b", "unit", "<key>": {pairs, mean_a,
+// mean_b, t_test: {statistic, p_value}, wilcoxon: {method, statistic, p_value}}}. Undefined values
+// are null. The confidence keys (confidence_keys(): confidence_auroc, confidence_mean,
+// confidence_low_pct, error_gt1px_pct) appear only when the result evaluated confidence.
+// CSV: header `sequence,frames,<six keys>[,depth_MAE_mm][,<confidence keys>]`, one row per
+// sequence, then `summary`; undefined values are empty fields. Numbers keep 17 significant digits.
+// Stateless, thread-safe.
 #pragma once
 
 #include <string>

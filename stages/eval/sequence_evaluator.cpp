@@ -57,13 +57,19 @@ SequenceEvaluator::SequenceEvaluator(std::string name, EvaluationOptions options
   if (options_.protocol == EvalProtocol::kDynamicStereo) {
     dynamic_stereo_.emplace(options_.dynamic_stereo);
   }
+  if (options_.confidence) confidence_.emplace(*options_.confidence);
 }
 
 void SequenceEvaluator::add(const cv::Mat& prediction, const cv::Mat& ground_truth,
-                            const cv::Mat& forward_flow) {
+                            const cv::Mat& forward_flow, const cv::Mat& confidence) {
+  const std::string frame = "sequence '" + name_ + "': frame " + std::to_string(frames_);
   if (!previous_truth_.empty() && ground_truth.size() != previous_truth_.size()) {
-    throw std::invalid_argument("sequence '" + name_ + "': frame " + std::to_string(frames_) +
-                                " has another size than frame 0");
+    throw std::invalid_argument(frame + " has another size than frame 0");
+  }
+  if (confidence_.has_value() == confidence.empty()) {
+    throw std::invalid_argument(frame + (confidence_ ? " has no confidence map"
+                                                     : " has a confidence map but confidence "
+                                                       "is not evaluated"));
   }
   if (dynamic_stereo_) {
     dynamic_stereo_->add(prediction, ground_truth);
@@ -79,6 +85,7 @@ void SequenceEvaluator::add(const cv::Mat& prediction, const cv::Mat& ground_tru
         disparity_to_depth(ground_truth, options_.depth->focal_px, options_.depth->baseline);
     depth_errors_.push_back(depth_errors(prediction, truth_depth, *options_.depth));
   }
+  if (confidence_) confidence_->add(prediction, ground_truth, confidence);
   // Deep copies: callers may reuse their buffers for the next frame.
   previous_prediction_ = prediction.clone();
   previous_truth_ = ground_truth.clone();
@@ -104,14 +111,16 @@ SequenceMetrics SequenceEvaluator::result() const {
   std::vector<double> maes;
   for (const DepthErrors& depth : depth_errors_) maes.push_back(depth.mae);
   metrics.depth_mae_mm = mean_of_defined(maes);
+  if (confidence_) metrics.confidence = confidence_->values();
   return metrics;
 }
 
 EvaluationResult summarize(std::vector<SequenceMetrics> sequences, EvalProtocol protocol,
-                           bool has_depth) {
+                           bool has_depth, bool has_confidence) {
   EvaluationResult result;
   result.protocol = protocol;
   result.has_depth = has_depth;
+  result.has_confidence = has_confidence;
   result.sequences = std::move(sequences);
   std::vector<MetricValues> values;
   std::vector<std::size_t> lengths;
@@ -131,6 +140,14 @@ EvaluationResult summarize(std::vector<SequenceMetrics> sequences, EvalProtocol 
     }
   }
   result.depth_mae_mm = mean_of_defined(maes);
+  // Unweighted under both protocols: a sequence is one data set whose confidence is judged.
+  for (std::size_t key = 0; key < confidence_keys().size(); ++key) {
+    std::vector<double> column;
+    for (const SequenceMetrics& s : result.sequences) {
+      column.push_back(confidence_value(s.confidence, key));
+    }
+    confidence_value(result.confidence, key) = mean_of_defined(column);
+  }
   return result;
 }
 

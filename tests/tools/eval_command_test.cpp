@@ -1,5 +1,5 @@
 // `tistsl eval` end to end: the real binary on a metrics fixture case, on a synthetic sequence
-// with a comparison and a report, and on bad inputs.
+// with a comparison, a report and confidence maps, and on bad inputs.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +11,7 @@
 #include <string>
 
 #include "stages/io/pfm.h"
+#include "stages/post/writers.h"
 #include "tests/test_paths.h"
 #include "tests/tools/tistsl_process.h"
 
@@ -130,6 +131,117 @@ TEST(EvalCommand, DynamicStereoProtocolPoolsFramesWithoutFlow) {
   const std::string csv = read_text(root / "m.csv");
   EXPECT_EQ(csv.rfind("sequence,frames,EPE_px,", 0), 0u);
   EXPECT_NE(csv.find("\nclip,3,0.2"), std::string::npos) << csv;  // mean |N(0, 0.3)| = 0.24
+}
+
+// Confidence of the noisy prediction as `tistsl infer --mode bidirectional` writes it
+// (confidence/NAME.png, 16-bit): W = 0.2 where the error exceeds 1 px, else 0.9, so 1 - W ranks
+// every bad pixel first.
+void write_noisy_confidence(const fs::path& root, int frames) {
+  const std::unique_ptr<stages::SinkStage> writer =
+      stages::create_confidence_writer((root / "run").string());
+  writer->begin({});
+  for (int t = 0; t < frames; ++t) {
+    const std::string name = std::to_string(t);
+    const cv::Mat error =
+        cv::abs(stages::read_pfm((root / "noisy/clip" / (name + ".pfm")).string()) -
+                stages::read_pfm((root / "gt/clip" / (name + ".pfm")).string()));
+    stages::FrameResult result;
+    result.frame.name = name;
+    result.confidence = cv::Mat(error.size(), CV_32FC1, cv::Scalar(0.9));
+    result.confidence.setTo(0.2, error > 1.0f);
+    writer->consume(result);
+  }
+  writer->finish();
+}
+
+TEST(EvalCommand, ConfidenceAddsAurocAndMeanPerSequenceAndSummary) {
+  const fs::path root = tistsl::testing::scratch_dir("eval_confidence");
+  write_synthetic_sequence(root, 3);
+  write_noisy_confidence(root, 3);
+  const CommandResult run =
+      run_tistsl("eval --pred " + (root / "noisy").string() + " --gt " + (root / "gt").string() +
+                 " --confidence " + (root / "run/confidence").string() + " --json " +
+                 (root / "m.json").string() + " --csv " + (root / "m.csv").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("confidence_auroc"), std::string::npos) << run.output;
+  const nlohmann::json json = nlohmann::json::parse(read_text(root / "m.json"));
+  for (const nlohmann::json* values : {&json.at("summary"), &json.at("sequences").at("clip")}) {
+    EXPECT_DOUBLE_EQ(values->at("confidence_auroc").get<double>(), 1.0);
+    // N(0, 2) errors: P(|e| > 1) = 0.62, and the mean W follows that share.
+    const double bad = values->at("error_gt1px_pct").get<double>();
+    EXPECT_NEAR(bad, 62.0, 6.0);
+    EXPECT_NEAR(values->at("confidence_mean").get<double>(), 0.9 - 0.7 * bad / 100.0, 1e-4);
+    EXPECT_NEAR(values->at("confidence_low_pct").get<double>(), bad, 1e-9);
+  }
+  EXPECT_NE(read_text(root / "m.csv").find(",confidence_auroc,confidence_mean,"),
+            std::string::npos);
+  // Without --confidence nothing changes.
+  const CommandResult plain =
+      run_tistsl("eval --pred " + (root / "noisy").string() + " --gt " + (root / "gt").string() +
+                 " --json " + (root / "p.json").string());
+  ASSERT_EQ(plain.status, 0) << plain.output;
+  EXPECT_FALSE(
+      nlohmann::json::parse(read_text(root / "p.json")).at("summary").contains("confidence_auroc"));
+}
+
+TEST(EvalCommand, ReadsTheConfidenceThatInferWrites) {
+  const fs::path root = tistsl::testing::scratch_dir("eval_confidence_infer");
+  const std::string video = (root / "video").string(), out = (root / "run").string();
+  ASSERT_EQ(run_tistsl("synth --out " + video + " --width 64 --height 64 --frames 3").status, 0);
+  const CommandResult infer =
+      run_tistsl("infer " + video + " --random-weights --preset small --iters 1 --mode " +
+                 "bidirectional --window 2 --no-video --no-vis --out " + out + " --threads 2");
+  ASSERT_EQ(infer.status, 0) << infer.output;
+  const CommandResult run =
+      run_tistsl("eval --pred " + out + "/disparity --gt " + video + "/disparity --confidence " +
+                 out + "/confidence --json " + (root / "m.json").string());
+  ASSERT_EQ(run.status, 0) << run.output;
+  // The mean W over the valid ground-truth pixels, read here straight from the 16-bit PNGs.
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (int t = 0; t < 3; ++t) {
+    const std::string name = "/frame_00000" + std::to_string(t);
+    const cv::Mat w = cv::imread(out + "/confidence" + name + ".png", cv::IMREAD_UNCHANGED);
+    const cv::Mat gt = stages::read_pfm(video + "/disparity" + name + ".pfm");
+    ASSERT_EQ(w.type(), CV_16UC1);
+    for (int y = 0; y < gt.rows; ++y) {
+      for (int x = 0; x < gt.cols; ++x) {
+        if (!(gt.at<float>(y, x) > 1.0f && gt.at<float>(y, x) < 210.0f)) continue;
+        sum += w.at<uint16_t>(y, x) / 65535.0;
+        ++count;
+      }
+    }
+  }
+  ASSERT_GT(count, 0u);
+  const nlohmann::json summary = nlohmann::json::parse(read_text(root / "m.json")).at("summary");
+  EXPECT_NEAR(summary.at("confidence_mean").get<double>(), sum / count, 1e-6);
+  EXPECT_TRUE(summary.contains("confidence_auroc"));  // null when random weights miss everywhere
+}
+
+TEST(EvalCommand, BadConfidenceFilesGiveOneErrorLineAndNoOutput) {
+  const fs::path root = tistsl::testing::scratch_dir("eval_confidence_errors");
+  write_synthetic_sequence(root, 2);
+  write_noisy_confidence(root, 2);
+  const fs::path json = root / "never.json";
+  const std::string command = "eval --pred " + (root / "noisy").string() + " --gt " +
+                              (root / "gt").string() + " --confidence " +
+                              (root / "run/confidence").string() + " --json " + json.string();
+  fs::remove(root / "run/confidence/1.png");
+  stages::write_pfm((root / "run/confidence/1.pfm").string(),
+                    cv::Mat(48, 64, CV_32FC1, cv::Scalar(1.25)));
+  const CommandResult range = run_tistsl(command);
+  EXPECT_NE(range.status, 0);
+  EXPECT_EQ(range.output,
+            "error: confidence '" + (root / "run/confidence/1.pfm").string() +
+                "': values must be finite and within [0, 1], got 1.250000 at (0, 0)\n");
+  fs::remove(root / "run/confidence/1.pfm");
+  const CommandResult missing = run_tistsl(command);
+  EXPECT_NE(missing.status, 0);
+  EXPECT_EQ(missing.output, "error: sequence 'clip' frame 1: no confidence file '" +
+                                (root / "run/confidence/1").string() +
+                                ".png' or '.pfm' for prediction '" +
+                                (root / "noisy/clip/1.pfm").string() + "'\n");
+  EXPECT_FALSE(fs::exists(json));
 }
 
 TEST(EvalCommand, MismatchedFoldersGiveOneErrorLineAndNoOutput) {

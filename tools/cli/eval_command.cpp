@@ -64,6 +64,18 @@ stages::EvaluationOptions evaluation_options(const EvalOptions& options,
     const stages::StereoGeometry geometry = calibration_geometry(options.calibration, size);
     evaluation.depth = stages::DepthOptions{geometry.focal_px, geometry.baseline};
   }
+  if (!options.confidence.empty()) {
+    // The pixels the protocol's EPE counts (DynamicStereo: 0 < g < 512), errors above 1 px.
+    stages::ConfidenceOptions confidence;
+    if (evaluation.protocol == stages::EvalProtocol::kDynamicStereo) {
+      confidence.min_disparity = 0.0f;
+      confidence.max_disparity = evaluation.dynamic_stereo.max_disparity;
+    } else {
+      confidence.min_disparity = evaluation.codd.min_disparity;
+      confidence.max_disparity = evaluation.codd.max_disparity;
+    }
+    evaluation.confidence = confidence;
+  }
   return evaluation;
 }
 
@@ -130,10 +142,15 @@ stages::ReportSection sequence_section(const EvalOptions& options,
 
 std::string command_line(const EvalOptions& o) {
   std::string line = "tistsl eval --pred " + o.pred + " --gt " + o.gt;
-  const std::pair<const char*, const std::string*> optional[] = {
-      {"--flow", &o.flow},       {"--left", &o.left}, {"--calibration", &o.calibration},
-      {"--compare", &o.compare}, {"--json", &o.json}, {"--csv", &o.csv},
-      {"--report", &o.report}};
+  using Flag = std::pair<const char*, const std::string*>;
+  const Flag optional[] = {{"--flow", &o.flow},
+                           {"--left", &o.left},
+                           {"--calibration", &o.calibration},
+                           {"--confidence", &o.confidence},
+                           {"--compare", &o.compare},
+                           {"--json", &o.json},
+                           {"--csv", &o.csv},
+                           {"--report", &o.report}};
   if (o.protocol != "codd") line += " --protocol " + o.protocol;
   for (const auto& [flag, value] : optional) {
     if (!value->empty()) line += std::string(" ") + flag + " " + *value;
@@ -195,6 +212,7 @@ void run_eval(const EvalOptions& options) {
   validate(options);
   Evaluated main;
   main.files = stages::match_sequence_files(options.pred, options.gt, options.flow);
+  if (!options.confidence.empty()) stages::match_confidence_files(options.confidence, &main.files);
   // Inputs are all checked before anything is computed or written.
   LeftImages left;
   if (!options.left.empty()) left = left_images(options.left, main.files);
@@ -209,7 +227,9 @@ void run_eval(const EvalOptions& options) {
     if (other->files.size() == 1 && main.files.size() == 1) {
       other->files[0].name = main.files[0].name;
     }
-    other->result = stages::evaluate_sequence_files(other->files, evaluation);
+    stages::EvaluationOptions other_evaluation = evaluation;
+    other_evaluation.confidence.reset();  // --confidence belongs to --pred
+    other->result = stages::evaluate_sequence_files(other->files, other_evaluation);
     comparison = stages::compare_methods(
         main.result, other->result, options.name, options.compare_name,
         options.compare_over == "frames" ? stages::ComparisonUnit::kFrames
@@ -245,6 +265,8 @@ void add_eval_command(CLI::App& app) {
   command->add_option("--left", options->left, "left image folder for the profile pictures");
   command->add_option("--compare", options->compare,
                       "second prediction folder: paired t-test and Wilcoxon against --pred");
+  command->add_option("--confidence", options->confidence,
+                      "confidence folder of --pred (PNG8/PNG16/PFM, W in [0,1]): adds AUROC");
   command->add_option("--name", options->name, "name of --pred")->capture_default_str();
   command->add_option("--compare-name", options->compare_name, "name of --compare")
       ->capture_default_str();

@@ -4,12 +4,17 @@
 //
 //   tistsl eval --pred DIR --gt DIR [--flow DIR] [--protocol codd|dynamicstereo] [--json FILE]
 //               [--csv FILE] [--report FILE] [--calibration FILE] [--left DIR] [--compare DIR2]
+//               [--confidence DIR]
 //
 // DIR holds one folder per sequence (or one sequence's frames directly), frames in natural order:
 // disparity as PFM, PNG16 (/256) or float TIFF; flow as .flo (file N = flow from frame N to N+1);
-// left images as PNG/JPEG. --calibration is a SCARED reprojection JSON (`reprojection-matrix`) or
-// an OpenCV calibration YAML/XML (M1|K1 D1 M2|K2 D2 R T; rectified with cv::stereoRectify when
-// not already rectified). Outputs are written atomically; errors are one line.
+// left images as PNG/JPEG; confidence W in [0, 1] as 8- or 16-bit PNG or PFM, matched to the
+// predictions by file name (`tistsl infer --mode bidirectional`'s confidence/ as it is).
+// --calibration is a SCARED reprojection JSON (`reprojection-matrix`) or an OpenCV calibration
+// YAML/XML (M1|K1 D1 M2|K2 D2 R T; rectified with cv::stereoRectify when not already
+// rectified). --confidence adds confidence_auroc (1 - W against error > 1 px), confidence_mean,
+// confidence_low_pct (W < 0.5) and error_gt1px_pct over the protocol's valid pixels. Outputs are
+// written atomically; errors are one line.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -28,6 +33,7 @@ struct EvalOptions {
   std::string calibration;               // optional: enables depth MAE (mm)
   std::string left;                      // optional left images for the profile pictures
   std::string compare;                   // optional second prediction folder for paired tests
+  std::string confidence;                // optional confidence folder: adds the confidence keys
   std::string name = "pred";             // method name of --pred in tables and the report
   std::string compare_name = "compare";  // method name of --compare
   std::string compare_over = "frames";   // paired tests over frames | sequences

@@ -1,14 +1,16 @@
-// Listing evaluation folders and reading disparity files by extension.
+// Listing evaluation folders and reading disparity and confidence files by extension.
 #include "stages/eval/eval_inputs.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 
 #include "stages/io/float_tiff.h"
 #include "stages/io/pfm.h"
 #include "stages/io/png16.h"
+#include "stages/post/writers.h"
 #include "stages/video/image_sequence.h"
 #include "tests/test_paths.h"
 
@@ -91,6 +93,80 @@ TEST(ReadDisparityFile, ReadsEachFormatKeepingValues) {
   EXPECT_THROW(read_disparity_file(dir + "/missing.pfm"), std::runtime_error);
   write_pfm(dir + "/rgb.pfm", cv::Mat(1, 1, CV_32FC3, cv::Scalar(1, 2, 3)));
   EXPECT_THROW(read_disparity_file(dir + "/rgb.pfm"), std::runtime_error);
+}
+
+std::string read_error(const std::string& path) {
+  try {
+    read_confidence_file(path);
+  } catch (const std::runtime_error& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST(ReadConfidenceFile, ScalesEightAndSixteenBitPngs) {
+  const std::string dir = tistsl::testing::scratch_dir("eval_inputs_confidence_png");
+  const cv::Mat v8 = (cv::Mat_<uint8_t>(1, 4) << 0, 1, 128, 255);
+  const cv::Mat v16 = (cv::Mat_<uint16_t>(1, 4) << 0, 1, 32768, 65535);
+  cv::imwrite(dir + "/w8.png", v8);
+  cv::imwrite(dir + "/w16.png", v16);
+  const cv::Mat w8 = read_confidence_file(dir + "/w8.png");
+  const cv::Mat w16 = read_confidence_file(dir + "/w16.png");
+  ASSERT_EQ(w8.type(), CV_32FC1);
+  ASSERT_EQ(w16.type(), CV_32FC1);
+  const double expected8[] = {0.0, 1.0 / 255.0, 128.0 / 255.0, 1.0};
+  const double expected16[] = {0.0, 1.0 / 65535.0, 32768.0 / 65535.0, 1.0};
+  for (int x = 0; x < 4; ++x) {
+    EXPECT_EQ(w8.at<float>(0, x), static_cast<float>(expected8[x])) << x;
+    EXPECT_EQ(w16.at<float>(0, x), static_cast<float>(expected16[x])) << x;
+  }
+}
+
+TEST(ReadConfidenceFile, ReadsBackWhatInferWritesToConfidence) {
+  const std::string out = tistsl::testing::scratch_dir("eval_inputs_confidence_infer");
+  FrameResult result;
+  result.frame.name = "frame_000004";
+  result.confidence = (cv::Mat_<float>(1, 5) << 0.0f, 0.123456f, 0.5f, 0.999f, 1.0f);
+  const std::unique_ptr<SinkStage> writer = create_confidence_writer(out);
+  writer->begin({});
+  writer->consume(result);
+  writer->finish();
+  const cv::Mat read = read_confidence_file(out + "/confidence/frame_000004.png");
+  ASSERT_EQ(read.size(), result.confidence.size());
+  EXPECT_LE(cv::norm(read, result.confidence, cv::NORM_INF), 0.5 / 65535.0 + 1e-7);
+  EXPECT_EQ(read.at<float>(0, 4), 1.0f);
+}
+
+TEST(ReadConfidenceFile, AcceptsPfmOnlyWithinTheUnitInterval) {
+  const std::string dir = tistsl::testing::scratch_dir("eval_inputs_confidence_pfm");
+  const cv::Mat values = (cv::Mat_<float>(2, 2) << 0.0f, 0.25f, 0.75f, 1.0f);
+  write_pfm(dir + "/ok.pfm", values);
+  EXPECT_EQ(cv::norm(read_confidence_file(dir + "/ok.pfm"), values, cv::NORM_INF), 0.0);
+  write_pfm(dir + "/high.pfm", (cv::Mat_<float>(2, 2) << 0.0f, 0.5f, 1.5f, 1.0f));
+  EXPECT_EQ(read_error(dir + "/high.pfm"),
+            "confidence '" + dir + "/high.pfm': values must be finite and within [0, 1], got " +
+                "1.500000 at (0, 1)");
+  write_pfm(dir + "/negative.pfm", cv::Mat(1, 1, CV_32FC1, cv::Scalar(-0.01)));
+  EXPECT_NE(read_error(dir + "/negative.pfm").find("'" + dir + "/negative.pfm'"),
+            std::string::npos);
+  write_pfm(dir + "/nan.pfm", cv::Mat(1, 1, CV_32FC1, cv::Scalar(std::nan(""))));
+  EXPECT_NE(read_error(dir + "/nan.pfm").find("within [0, 1], got nan"), std::string::npos);
+  write_pfm(dir + "/rgb.pfm", cv::Mat(1, 1, CV_32FC3, cv::Scalar(0.5, 0.5, 0.5)));
+  EXPECT_EQ(read_error(dir + "/rgb.pfm"),
+            "confidence '" + dir + "/rgb.pfm': must have 1 channel, has 3");
+}
+
+TEST(ReadConfidenceFile, NamesTheFileAndTheRule) {
+  const std::string dir = tistsl::testing::scratch_dir("eval_inputs_confidence_bad");
+  cv::imwrite(dir + "/rgb.png", cv::Mat(2, 2, CV_8UC3, cv::Scalar(1, 2, 3)));
+  EXPECT_EQ(read_error(dir + "/rgb.png"),
+            "confidence '" + dir + "/rgb.png': must have 1 channel, has 3");
+  EXPECT_EQ(read_error(dir + "/w.tiff"),
+            "confidence '" + dir + "/w.tiff': extension must be .png or .pfm");
+  EXPECT_EQ(read_error(dir + "/missing.png"),
+            "confidence '" + dir + "/missing.png': cannot open file");
+  std::ofstream(dir + "/garbage.png") << "not a png";
+  EXPECT_NE(read_error(dir + "/garbage.png").find("'" + dir + "/garbage.png'"), std::string::npos);
 }
 
 }  // namespace

@@ -1,10 +1,11 @@
-// Pairing prediction, ground-truth and flow folders, and their one-line errors.
+// Pairing prediction, ground-truth, flow and confidence folders, and their one-line errors.
 #include "stages/eval/folder_evaluation.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 
 #include "stages/io/flo.h"
 #include "stages/io/pfm.h"
@@ -114,6 +115,95 @@ TEST(EvaluateSequenceFiles, UnreadableFileIsNamed) {
       match_sequence_files((root / "pred").string(), (root / "gt").string());
   const std::string message = error_of([&] { evaluate_sequence_files(files, {}); });
   EXPECT_NE(message.find("'" + (root / "gt/a/0.pfm").string() + "'"), std::string::npos) << message;
+}
+
+EvaluationOptions with_confidence() {
+  EvaluationOptions options;
+  options.confidence = ConfidenceOptions{};
+  return options;
+}
+
+TEST(MatchConfidenceFiles, PairsFramesByNameInEveryFormat) {
+  const fs::path root = tistsl::testing::scratch_dir("folder_eval_confidence");
+  write_frames(root / "pred/a", 3, 10);  // 0.pfm 10 px, 1.pfm 11 px, 2.pfm 12 px
+  write_frames(root / "gt/a", 3, 10);
+  write_pfm((root / "gt/a/1.pfm").string(), cv::Mat(4, 6, CV_32FC1, cv::Scalar(15)));  // bad
+  fs::create_directories(root / "conf/a");
+  cv::imwrite((root / "conf/a/0.png").string(), cv::Mat(4, 6, CV_16UC1, cv::Scalar(65535)));
+  write_pfm((root / "conf/a/1.pfm").string(), cv::Mat(4, 6, CV_32FC1, cv::Scalar(0.25)));
+  cv::imwrite((root / "conf/a/2.png").string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(255)));
+  cv::imwrite((root / "conf/a/10.png").string(), cv::Mat(1, 1, CV_8UC1));  // no such frame
+  std::vector<SequenceFiles> files =
+      match_sequence_files((root / "pred").string(), (root / "gt").string());
+  match_confidence_files((root / "conf").string(), &files);
+  ASSERT_EQ(files[0].confidences.size(), 3u);
+  EXPECT_EQ(files[0].confidences[1], (root / "conf/a/1.pfm").string());
+  const EvaluationResult result = evaluate_sequence_files(files, with_confidence());
+  ASSERT_TRUE(result.has_confidence);
+  const ConfidenceValues& values = result.sequences[0].confidence;
+  EXPECT_EQ(values.pixels, 72u);
+  EXPECT_DOUBLE_EQ(values.auroc, 1.0);  // frame 1 is the bad one and the only one with W < 1
+  EXPECT_NEAR(values.mean, 2.25 / 3.0, 1e-7);
+  EXPECT_DOUBLE_EQ(values.error_pct, 100.0 / 3.0);
+  EXPECT_DOUBLE_EQ(result.confidence.mean, values.mean);
+  // Without the option the files are not read.
+  EXPECT_FALSE(evaluate_sequence_files(files, {}).has_confidence);
+}
+
+TEST(MatchConfidenceFiles, FramesGivenDirectlyBelongToTheOneSequence) {
+  const fs::path root = tistsl::testing::scratch_dir("folder_eval_confidence_direct");
+  write_frames(root / "pred/clip", 2, 10);
+  write_frames(root / "gt/clip", 2, 10);
+  fs::create_directories(root / "run/confidence");
+  for (const char* name : {"0.png", "1.png"}) {
+    cv::imwrite((root / "run/confidence" / name).string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(0)));
+  }
+  std::vector<SequenceFiles> files =
+      match_sequence_files((root / "pred").string(), (root / "gt").string());
+  match_confidence_files((root / "run/confidence").string(), &files);
+  EXPECT_EQ(files[0].confidences.size(), 2u);
+}
+
+TEST(MatchConfidenceFiles, OneLineErrorsNameTheFileAndTheRule) {
+  const fs::path root = tistsl::testing::scratch_dir("folder_eval_confidence_errors");
+  write_frames(root / "pred/a", 2, 10);
+  write_frames(root / "gt/a", 2, 10);
+  const std::vector<SequenceFiles> files =
+      match_sequence_files((root / "pred").string(), (root / "gt").string());
+  const auto match = [&](const std::string& folder) {
+    std::vector<SequenceFiles> copy = files;
+    return error_of([&] { match_confidence_files((root / folder).string(), &copy); });
+  };
+  write_frames(root / "other/b", 2, 0.5f);
+  EXPECT_EQ(match("other"),
+            "confidence folder '" + (root / "other").string() + "': no sequence 'a'");
+  fs::create_directories(root / "gaps/a");
+  write_pfm((root / "gaps/a/0.pfm").string(), cv::Mat(4, 6, CV_32FC1, cv::Scalar(0.5)));
+  EXPECT_EQ(match("gaps"), "sequence 'a' frame 1: no confidence file '" +
+                               (root / "gaps/a/1").string() + ".png' or '.pfm' for prediction '" +
+                               (root / "pred/a/1.pfm").string() + "'");
+  write_frames(root / "twice/a", 2, 0.5f);
+  cv::imwrite((root / "twice/a/0.png").string(), cv::Mat(4, 6, CV_8UC1, cv::Scalar(0)));
+  EXPECT_NE(match("twice").find("sequence 'a' frame 0: confidence files '"), std::string::npos)
+      << match("twice");
+  EXPECT_NE(match("missing").find("confidence folder '"), std::string::npos);
+  // Evaluating confidence needs the files matched first.
+  EXPECT_EQ(error_of([&] { evaluate_sequence_files(files, with_confidence()); }),
+            "sequence 'a': confidence is evaluated but 0 confidence files for 2 predictions");
+}
+
+TEST(EvaluateSequenceFiles, ConfidenceSizeMismatchNamesBothFiles) {
+  const fs::path root = tistsl::testing::scratch_dir("folder_eval_confidence_size");
+  write_frames(root / "pred/a", 1, 10);
+  write_frames(root / "gt/a", 1, 10);
+  fs::create_directories(root / "conf/a");
+  cv::imwrite((root / "conf/a/0.png").string(), cv::Mat(3, 6, CV_16UC1, cv::Scalar(0)));
+  std::vector<SequenceFiles> files =
+      match_sequence_files((root / "pred").string(), (root / "gt").string());
+  match_confidence_files((root / "conf").string(), &files);
+  EXPECT_EQ(error_of([&] { evaluate_sequence_files(files, with_confidence()); }),
+            "sequence 'a' frame 0: confidence '" + (root / "conf/a/0.png").string() +
+                "' is 6x3 but ground truth '" + (root / "gt/a/0.pfm").string() + "' is 6x4");
 }
 
 }  // namespace

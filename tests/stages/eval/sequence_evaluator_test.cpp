@@ -1,4 +1,4 @@
-// Sequences and summaries under both protocols, with and without depth.
+// Sequences and summaries under both protocols, with and without depth and confidence.
 #include "stages/eval/sequence_evaluator.h"
 
 #include <gtest/gtest.h>
@@ -77,6 +77,53 @@ TEST(Summarize, CoddIsUnweightedAndDynamicStereoLengthWeighted) {
   EXPECT_DOUBLE_EQ(codd.depth_mae_mm, 2.0);
   const EvaluationResult dynamic = summarize({a, b}, EvalProtocol::kDynamicStereo, false);
   EXPECT_DOUBLE_EQ(dynamic.summary.epe_px, (1.0 + 15.0) / 4.0);
+}
+
+TEST(SequenceEvaluator, ConfidencePoolsThePixelsOfAllFrames) {
+  EvaluationOptions options;
+  options.confidence = ConfidenceOptions{};
+  SequenceEvaluator evaluator("s", options);
+  evaluator.add(filled(13), filled(10), cv::Mat(), filled(0.25f));  // every pixel bad, W low
+  evaluator.add(filled(10), filled(10), cv::Mat(), filled(0.75f));  // every pixel good, W high
+  const SequenceMetrics metrics = evaluator.result();
+  EXPECT_EQ(metrics.confidence.pixels, 24u);
+  EXPECT_DOUBLE_EQ(metrics.confidence.auroc, 1.0);  // per frame it would be undefined
+  EXPECT_DOUBLE_EQ(metrics.confidence.mean, 0.5);
+  EXPECT_DOUBLE_EQ(metrics.confidence.low_pct, 50.0);
+  EXPECT_DOUBLE_EQ(metrics.confidence.error_pct, 50.0);
+}
+
+TEST(SequenceEvaluator, ConfidenceMapsComeWithEveryFrameOrNone) {
+  EvaluationOptions options;
+  options.confidence = ConfidenceOptions{};
+  SequenceEvaluator with("s", options), without("t", {});
+  try {
+    with.add(filled(10), filled(10));
+    FAIL();
+  } catch (const std::invalid_argument& error) {
+    EXPECT_EQ(std::string(error.what()), "sequence 's': frame 0 has no confidence map");
+  }
+  EXPECT_THROW(without.add(filled(10), filled(10), cv::Mat(), filled(0.5f)), std::invalid_argument);
+  EXPECT_EQ(with.frames(), 0u);  // the rejected frame is not counted
+}
+
+TEST(Summarize, ConfidenceIsUnweightedUnderBothProtocols) {
+  SequenceMetrics a, b, c;
+  a.frame_count = 1;
+  a.confidence.auroc = 0.9;
+  a.confidence.mean = 0.2;
+  b.frame_count = 3;
+  b.confidence.auroc = 0.5;
+  b.confidence.mean = 0.6;
+  c.frame_count = 2;  // no positives: AUROC undefined, left out
+  c.confidence.mean = 0.7;
+  for (const EvalProtocol protocol : {EvalProtocol::kCodd, EvalProtocol::kDynamicStereo}) {
+    const EvaluationResult result = summarize({a, b, c}, protocol, false, true);
+    EXPECT_TRUE(result.has_confidence);
+    EXPECT_DOUBLE_EQ(result.confidence.auroc, 0.7);
+    EXPECT_DOUBLE_EQ(result.confidence.mean, 0.5);
+  }
+  EXPECT_FALSE(summarize({a}, EvalProtocol::kCodd, false).has_confidence);
 }
 
 TEST(EvalProtocol, ParsesTheTwoNames) {

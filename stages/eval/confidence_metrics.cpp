@@ -1,0 +1,170 @@
+#include "stages/eval/confidence_metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace tistsl::stages {
+
+namespace {
+
+std::string describe(const cv::Mat& map) {
+  if (map.empty()) return "an empty map";
+  return cv::typeToString(map.type()) + " " + std::to_string(map.cols) + "x" +
+         std::to_string(map.rows);
+}
+
+void require_frame(const cv::Mat& map, const cv::Mat& ground_truth, const std::string& name) {
+  require_disparity_map(map, name);
+  if (map.size() != ground_truth.size()) {
+    throw std::invalid_argument(name + " is " + describe(map) + " but ground truth is " +
+                                describe(ground_truth) + "; they must have one size");
+  }
+}
+
+std::string position(int x, int y) {
+  return "(" + std::to_string(x) + ", " + std::to_string(y) + ")";
+}
+
+}  // namespace
+
+double auroc_of_histograms(const std::vector<std::uint64_t>& positives,
+                           const std::vector<std::uint64_t>& negatives) {
+  if (positives.size() != negatives.size()) {
+    throw std::invalid_argument("auroc histograms must have one size, got " +
+                                std::to_string(positives.size()) + " and " +
+                                std::to_string(negatives.size()) + " bins");
+  }
+  // Ascending score: a positive in bin b beats every negative below b and ties with those in b,
+  // which is the Mann-Whitney U with average ranks.
+  double u = 0.0, negatives_below = 0.0, positive_count = 0.0;
+  for (std::size_t b = 0; b < positives.size(); ++b) {
+    const double p = static_cast<double>(positives[b]), n = static_cast<double>(negatives[b]);
+    u += p * (negatives_below + 0.5 * n);
+    negatives_below += n;
+    positive_count += p;
+  }
+  if (positive_count == 0.0 || negatives_below == 0.0) return kUndefined;
+  return u / (positive_count * negatives_below);
+}
+
+double auroc(const std::vector<double>& scores, const std::vector<bool>& positives) {
+  if (scores.size() != positives.size()) {
+    throw std::invalid_argument("auroc needs one label per score, got " +
+                                std::to_string(scores.size()) + " scores and " +
+                                std::to_string(positives.size()) + " labels");
+  }
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    if (std::isnan(scores[i])) {
+      throw std::invalid_argument("auroc scores must not be NaN, score " + std::to_string(i) +
+                                  " is");
+    }
+  }
+  std::vector<std::size_t> order(scores.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return scores[a] < scores[b]; });
+  // One bin per distinct score, so equal scores tie exactly.
+  std::vector<std::uint64_t> bin_positives, bin_negatives;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i == 0 || scores[order[i]] != scores[order[i - 1]]) {
+      bin_positives.push_back(0);
+      bin_negatives.push_back(0);
+    }
+    ++(positives[order[i]] ? bin_positives : bin_negatives).back();
+  }
+  return auroc_of_histograms(bin_positives, bin_negatives);
+}
+
+const std::array<const char*, 4>& confidence_keys() {
+  static const std::array<const char*, 4> keys = {"confidence_auroc", "confidence_mean",
+                                                  "confidence_low_pct", "error_gt1px_pct"};
+  return keys;
+}
+
+double& confidence_value(ConfidenceValues& values, std::size_t key) {
+  switch (key) {
+    case 0:
+      return values.auroc;
+    case 1:
+      return values.mean;
+    case 2:
+      return values.low_pct;
+    case 3:
+      return values.error_pct;
+    default:
+      throw std::out_of_range("confidence key " + std::to_string(key) + " is not in 0..3");
+  }
+}
+
+double confidence_value(const ConfidenceValues& values, std::size_t key) {
+  return confidence_value(const_cast<ConfidenceValues&>(values), key);
+}
+
+ConfidenceAccumulator::ConfidenceAccumulator(ConfidenceOptions options)
+    : options_(options), positives_(kLevels, 0), negatives_(kLevels, 0) {}
+
+void ConfidenceAccumulator::add(const cv::Mat& prediction, const cv::Mat& ground_truth,
+                                const cv::Mat& confidence) {
+  require_disparity_map(ground_truth, "ground truth");
+  require_frame(prediction, ground_truth, "prediction");
+  require_frame(confidence, ground_truth, "confidence");
+  require_valid_values(prediction, ground_truth, confidence);
+  const double top = kLevels - 1;
+  for (int y = 0; y < ground_truth.rows; ++y) {
+    const float* g = ground_truth.ptr<float>(y);
+    const float* d = prediction.ptr<float>(y);
+    const float* w = confidence.ptr<float>(y);
+    for (int x = 0; x < ground_truth.cols; ++x) {
+      if (!valid_ground_truth(g[x], options_.min_disparity, options_.max_disparity)) continue;
+      const bool positive = std::abs(static_cast<double>(d[x]) - g[x]) > options_.error_threshold;
+      // Score 1 - W in ascending bins: level 65535 - round(W * 65535), computed from W so 8- and
+      // 16-bit values land on their exact level.
+      const auto level = static_cast<std::size_t>(top - std::nearbyint(w[x] * top));
+      ++(positive ? positives_ : negatives_)[level];
+      sum_ += w[x];
+      low_ += w[x] < 0.5f;
+      ++pixels_;
+    }
+  }
+}
+
+// A separate pass before any count changes, so a rejected frame leaves the accumulator as it was.
+void ConfidenceAccumulator::require_valid_values(const cv::Mat& prediction,
+                                                 const cv::Mat& ground_truth,
+                                                 const cv::Mat& confidence) const {
+  for (int y = 0; y < ground_truth.rows; ++y) {
+    const float* g = ground_truth.ptr<float>(y);
+    const float* d = prediction.ptr<float>(y);
+    const float* w = confidence.ptr<float>(y);
+    for (int x = 0; x < ground_truth.cols; ++x) {
+      if (!valid_ground_truth(g[x], options_.min_disparity, options_.max_disparity)) continue;
+      if (!std::isfinite(d[x])) {
+        throw std::invalid_argument("prediction is not finite at " + position(x, y) +
+                                    " where the ground truth is valid");
+      }
+      if (!(w[x] >= 0.0f && w[x] <= 1.0f)) {  // NaN fails too
+        throw std::invalid_argument("confidence must be finite and within [0, 1], got " +
+                                    std::to_string(w[x]) + " at " + position(x, y));
+      }
+    }
+  }
+}
+
+ConfidenceValues ConfidenceAccumulator::values() const {
+  ConfidenceValues values;
+  values.pixels = pixels_;
+  if (pixels_ == 0) return values;
+  const double n = static_cast<double>(pixels_);
+  std::uint64_t positive = 0;
+  for (const std::uint64_t count : positives_) positive += count;
+  values.auroc = auroc_of_histograms(positives_, negatives_);
+  values.mean = sum_ / n;
+  values.low_pct = 100.0 * static_cast<double>(low_) / n;
+  values.error_pct = 100.0 * static_cast<double>(positive) / n;
+  return values;
+}
+
+}  // namespace tistsl::stages

@@ -229,15 +229,20 @@ TrainingClip augment_clip(const std::vector<StereoFrame>& frames, TrainingRng& r
                                   "' differs in size from the clip's first frame");
     }
   }
-  const PhotometricDraw photometric = draw_photometric(rng, size, options);
+  std::vector<PhotometricDraw> photometric{draw_photometric(rng, size, options)};
   const SpatialDraw spatial = draw_spatial(rng, size, options);
+  // Drawn after the spatial draw, so that per-clip runs keep their random sequence.
+  while (options.photometric_per_frame && photometric.size() < frames.size()) {
+    photometric.push_back(draw_photometric(rng, size, options));
+  }
   TrainingClip clip;
-  for (const StereoFrame& frame : frames) {
+  for (std::size_t t = 0; t < frames.size(); ++t) {
+    const StereoFrame& frame = frames[t];
     clip.teacher_left.push_back(crop_image(frame.left, spatial, options));
     clip.teacher_right.push_back(crop_image(frame.right, spatial, options, spatial.right_dy));
     cv::Mat left = frame.left.clone();
     cv::Mat right = frame.right.clone();
-    apply_photometric(left, right, photometric);
+    apply_photometric(left, right, photometric[std::min(t, photometric.size() - 1)]);
     clip.student_left.push_back(crop_image(left, spatial, options));
     clip.student_right.push_back(crop_image(right, spatial, options, spatial.right_dy));
   }

@@ -41,6 +41,11 @@ struct AugmentOptions {
   double eraser_probability = 0.5;      // chance of erasing 1 or 2 rectangles of the right image
   int eraser_min = 50;                  // rectangle sides drawn in [min, max) px
   int eraser_max = 100;                 //
+  // Clips: each student frame gets its own photometric draw (colour jitter and eraser) instead of
+  // one for the whole clip. What one frame loses (an erased match, a colour shift) its neighbours
+  // still show, so the temporal modes have something to carry over; the teacher's view stays
+  // clean and the spatial draw stays shared.
+  bool photometric_per_frame = false;
 };
 
 // Throws std::invalid_argument naming the option and its rule.
@@ -108,7 +113,8 @@ struct TrainingClip {
 TrainingPair augment_pair(const StereoFrame& frame, TrainingRng& rng,
                           const AugmentOptions& options);
 
-// One photometric and one spatial draw for the whole clip, so the student's clip stays a
+// One photometric (or, with photometric_per_frame, one per frame) and one spatial draw for the
+// whole clip, so the student's clip stays a
 // coherent video. Throws std::invalid_argument for an empty clip or frames of different sizes.
 TrainingClip augment_clip(const std::vector<StereoFrame>& frames, TrainingRng& rng,
                           const AugmentOptions& options);

@@ -74,6 +74,8 @@ void validate(const TrainConfig& c) {
   require(c.iters >= 1, "--iters must be >= 1, got " + std::to_string(c.iters));
   require(std::isfinite(c.lr) && c.lr > 0, "--lr must be finite and > 0");
   require(std::isfinite(c.weight_decay) && c.weight_decay >= 0, "weight decay must be >= 0");
+  require(std::isfinite(c.fusion_lr_scale) && c.fusion_lr_scale > 0 && c.fusion_lr_scale <= 1000,
+          "--fusion-lr-scale must be in (0, 1000], got " + std::to_string(c.fusion_lr_scale));
   require(c.momentum >= 0 && c.momentum <= 1,
           "--momentum must be in [0, 1], got " + std::to_string(c.momentum));
   require(std::isfinite(c.eps) && c.eps > 0, "--eps must be finite and > 0");
@@ -95,6 +97,7 @@ AugmentOptions augment_options(const TrainConfig& config) {
   AugmentOptions options;
   options.crop_height = config.crop_height;
   options.crop_width = config.crop_width;
+  options.photometric_per_frame = config.frame_augment;
   if (!config.augment) {
     options.photometric = false;
     options.min_scale_log2 = 0.0;
@@ -138,6 +141,8 @@ std::string training_identity_json(const TrainConfig& c) {
                    {"augment", c.augment},
                    {"seed", c.seed}};
   // Only when set, so that float32 single-process checkpoints keep their identity.
+  if (c.fusion_lr_scale != 1.0) identity["fusion_lr_scale"] = c.fusion_lr_scale;
+  if (c.frame_augment) identity["frame_augment"] = true;
   if (c.float64) identity["float64"] = true;
   if (c.world_size > 1) identity["world_size"] = c.world_size;
   return identity.dump();

@@ -35,12 +35,14 @@ struct TrainConfig {
   double lr = 2e-4;                // one-cycle peak learning rate (paper: 2e-4)
   double weight_decay = 1e-5;      // AdamW weight decay (IGEV: 1e-5)
   double momentum = 0.999;         // EMA momentum of the teacher
+  double fusion_lr_scale = 1.0;    // the temporal fusion's learning rate, times lr (see trainer.h)
   double eps = 10.0;               // ST-CFM sharpness, 1/px (paper: 10)
   double tau = 1.0;                // ST-CFM threshold, px (paper: 1)
   bool no_video = false;           // I2V without the clip term (Table III row 1)
   bool no_fvp = false;             // the student's clip term in IP mode instead of FVP (row 2)
   bool no_stcfm = false;           // V2V with W = 1 (row 4)
   bool augment = true;             // IGEV's augmentation; false: a plain random crop only
+  bool frame_augment = false;      // clips: a photometric draw per student frame (augmentation.h)
   uint64_t seed = 0;               // data order, augmentation and random initialisation
   int threads = 0;                 // LibTorch intra-op threads; 0 = every core
   std::string device = "cpu";      // cpu | cuda | cuda:N

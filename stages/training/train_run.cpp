@@ -135,6 +135,7 @@ StepRecord record_of(const StepResult& result, int64_t step, double seconds) {
   r.confidence = result.confidence;
   r.epe = result.epe;
   r.grad_norm = result.grad_norm;
+  r.grad_norms = result.grad_norms;
   r.seconds = seconds;
   r.pairs_per_second = seconds > 0 ? static_cast<double>(result.pairs) / seconds : 0.0;
   return r;

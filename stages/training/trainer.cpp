@@ -1,5 +1,6 @@
 #include "stages/training/trainer.h"
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -36,14 +37,48 @@ torch::Tensor stack_clip(const std::vector<const std::vector<cv::Mat>*>& views,
   return torch::stack(frames, 0);
 }
 
+// Group 0: every parameter but the fusion's; group 1: the fusion's (fusion_lr_scale). The
+// optimizer's state is keyed by parameter, so checkpoints do not depend on the grouping.
 torch::optim::AdamW make_optimizer(const TrainerOptions& options, model::TisStereo& student) {
-  return torch::optim::AdamW(student->parameters(), torch::optim::AdamWOptions(options.lr)
-                                                        .betas({0.9, 0.999})
-                                                        .eps(options.adam_eps)
-                                                        .weight_decay(options.weight_decay));
+  std::vector<torch::Tensor> rest, fusion;
+  for (const auto& item : student->named_parameters()) {
+    (module_group_of(item.key()) == "fusion" ? fusion : rest).push_back(item.value());
+  }
+  const auto adamw = torch::optim::AdamWOptions(options.lr)
+                         .betas({0.9, 0.999})
+                         .eps(options.adam_eps)
+                         .weight_decay(options.weight_decay);
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  groups.emplace_back(rest, std::make_unique<torch::optim::AdamWOptions>(adamw));
+  if (!fusion.empty()) {
+    groups.emplace_back(fusion, std::make_unique<torch::optim::AdamWOptions>(adamw));
+  }
+  return torch::optim::AdamW(std::move(groups), adamw);
+}
+
+std::map<std::string, double> grad_norms_by_group(model::TisStereo& student) {
+  std::map<std::string, double> squares;
+  for (const auto& item : student->named_parameters()) {
+    const std::string group = module_group_of(item.key());
+    double& sum = squares[group];
+    const torch::Tensor& grad = item.value().grad();
+    if (grad.defined()) sum += grad.detach().pow(2).sum().item<double>();
+  }
+  for (auto& [group, sum] : squares) sum = std::sqrt(sum);
+  return squares;
 }
 
 }  // namespace
+
+std::string module_group_of(const std::string& name) {
+  const auto starts = [&name](const char* prefix) { return name.rfind(prefix, 0) == 0; };
+  if (starts("fusion.")) return "fusion";
+  if (starts("update_block.") || starts("context_zqr_convs.")) return "gru";
+  if (starts("cnet.")) return "context";
+  if (starts("spx")) return "upsample";
+  if (starts("corr_") || starts("cost_agg.") || starts("classifier.")) return "volume";
+  return "feature";  // feature., stem_2., stem_4., conv., desc.
+}
 
 TrainerOptions trainer_options(const TrainConfig& config, torch::Device device) {
   TrainerOptions options;
@@ -53,6 +88,7 @@ TrainerOptions trainer_options(const TrainConfig& config, torch::Device device) 
   options.steps = config.steps;
   options.weight_decay = config.weight_decay;
   options.momentum = config.momentum;
+  options.fusion_lr_scale = config.fusion_lr_scale;
   options.eps = config.eps;
   options.tau = config.tau;
   options.no_video = config.no_video;
@@ -204,10 +240,13 @@ StepResult Trainer::student_update(const TrainingBatch& batch, const TeacherTarg
   const LossTerms terms = compute_loss(batch, targets, true);
   if (gradient_hook) gradient_hook(parameters);
   StepResult result;
+  result.grad_norms = grad_norms_by_group(student_);
   result.grad_norm = torch::nn::utils::clip_grad_norm_(parameters, options_.grad_clip);
   result.lr = schedule_.lr();
-  for (auto& group : optimizer_.param_groups()) {
-    static_cast<torch::optim::AdamWOptions&>(group.options()).lr(result.lr);
+  auto& groups = optimizer_.param_groups();
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    const double scale = i == 1 ? options_.fusion_lr_scale : 1.0;
+    static_cast<torch::optim::AdamWOptions&>(groups[i].options()).lr(result.lr * scale);
   }
   optimizer_.step();
   schedule_.step();

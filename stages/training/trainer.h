@@ -16,6 +16,8 @@
 #include <torch/torch.h>
 
 #include <functional>
+#include <map>
+#include <string>
 #include <optional>
 #include <vector>
 
@@ -36,6 +38,10 @@ struct TrainerOptions {
   double adam_eps = 1e-8;      // AdamW (IGEV)
   double grad_clip = 1.0;      // gradient-norm clip (IGEV)
   double momentum = 0.999;     // EMA momentum of the teacher
+  // The temporal fusion starts at identity (zero weight on the neighbour's state) and AdamW moves
+  // a weight by at most about lr per step, so a short stage cannot take it far: its parameters
+  // form their own group at fusion_lr_scale * lr.
+  double fusion_lr_scale = 1.0;
   double eps = 10.0;           // ST-CFM sharpness, 1/px
   double tau = 1.0;            // ST-CFM threshold, px
   bool no_video = false;       // I2V: no clip term
@@ -43,6 +49,12 @@ struct TrainerOptions {
   bool no_stcfm = false;       // V2V: W = 1 (and no BVP pass)
   torch::Device device = torch::kCPU;
 };
+
+// The group a student parameter belongs to for logging and learning rates, from its name:
+// "fusion" (temporal fusion), "gru" (update block and context-to-GRU convolutions), "context"
+// (cnet), "feature" (trunk, stems, descriptor), "volume" (cost volume stem, attention, hourglass,
+// classifier), "upsample" (superpixel heads).
+std::string module_group_of(const std::string& parameter_name);
 
 // TrainerOptions of a validated TrainConfig.
 TrainerOptions trainer_options(const TrainConfig& config, torch::Device device);
@@ -84,6 +96,9 @@ struct LossTerms {
 struct StepResult {
   double loss = 0, image_loss = 0, video_loss = 0;
   double grad_norm = 0;  // before clipping
+  // Per module group (module_group_of), before clipping: fusion, gru, context, feature, volume,
+  // upsample.
+  std::map<std::string, double> grad_norms;
   double lr = 0;         // the learning rate this step used
   std::optional<double> confidence, epe;
   int64_t pairs = 0;  // stereo pairs the student processed

@@ -117,6 +117,7 @@ std::string to_json_line(const StepRecord& r) {
                      {"confidence", optional_value(r.confidence)},
                      {"epe", optional_value(r.epe)},
                      {"grad_norm", r.grad_norm},
+                     {"grad_norms", r.grad_norms},
                      {"pairs_per_s", r.pairs_per_second},
                      {"seconds", r.seconds}};
   return line.dump();
@@ -134,6 +135,10 @@ StepRecord parse_json_line(const std::string& line, const std::string& source) {
     r.confidence = optional_field(object, "confidence");
     r.epe = optional_field(object, "epe");
     r.grad_norm = object.at("grad_norm").get<double>();
+    // Absent in logs of earlier builds.
+    if (object.contains("grad_norms")) {
+      r.grad_norms = object.at("grad_norms").get<std::map<std::string, double>>();
+    }
     r.pairs_per_second = object.at("pairs_per_s").get<double>();
     r.seconds = object.at("seconds").get<double>();
     return r;

@@ -2,13 +2,14 @@
 // each step ends, and the end-of-run plot of its curves (OpenCV drawing).
 //
 // A line holds {"step", "loss", "image_loss", "video_loss", "lr", "confidence", "epe",
-// "grad_norm", "pairs_per_s", "seconds"}; "confidence" (mean ST-CFM weight, V2V) and "epe"
+// "grad_norm", "grad_norms" ({module group: norm}), "pairs_per_s", "seconds"}; "confidence" (mean ST-CFM weight, V2V) and "epe"
 // (student on the labelled batch, px) are null when the stage has none. Not thread-safe.
 #pragma once
 
 #include <cstdint>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -24,6 +25,7 @@ struct StepRecord {
   std::optional<double> confidence;  // mean ST-CFM weight over the clip (V2V)
   std::optional<double> epe;         // student's end-point error on the labelled pairs, px
   double grad_norm = 0.0;            // gradient norm before clipping
+  std::map<std::string, double> grad_norms;  // per module group (trainer.h), before clipping
   double pairs_per_second = 0.0;     // stereo pairs the student processed per second
   double seconds = 0.0;              // wall time of the step, s
 };

@@ -38,6 +38,8 @@ void add_ablation_flags(CLI::App* command, TrainArguments& args) {
   command->add_option("--tau", c.tau, "ST-CFM threshold, px (Table IV)")->capture_default_str();
   command->add_flag("--no-augment", args.no_augment,
                     "no IGEV augmentation: a plain random crop only");
+  command->add_flag("--frame-augment", c.frame_augment,
+                    "clips: the student's colour jitter and eraser drawn per frame, not per clip");
 }
 
 void add_distributed_options(CLI::App* command, TrainArguments& args) {
@@ -158,6 +160,11 @@ void add_train_command(CLI::App& app) {
   command->add_option("--iters", c.iters, "GRU iterations in training")->capture_default_str();
   command->add_option("--lr", c.lr, "one-cycle peak learning rate")->capture_default_str();
   command->add_option("--momentum", c.momentum, "teacher EMA momentum")->capture_default_str();
+  command->add_option("--weight-decay", c.weight_decay, "AdamW weight decay")->capture_default_str();
+  command
+      ->add_option("--fusion-lr-scale", c.fusion_lr_scale,
+                   "learning rate of the temporal fusion, times --lr (it starts at identity)")
+      ->capture_default_str();
   add_ablation_flags(command, *args);
   add_run_options(command, c);
   add_distributed_options(command, *args);

@@ -168,6 +168,38 @@ TEST(Augmentation, ClipSharesOneCropAndTheTeacherSeesItClean) {
   }
 }
 
+// With photometric_per_frame every student frame replays its own draw after the shared spatial
+// one; without it, one draw serves the clip (the same frame content gives the same student view).
+TEST(Augmentation, PerFramePhotometricDrawsDifferPerFrameAndKeepTheCrop) {
+  const StereoFrame frame = textured_frame(90, 120, 5.0f, 3);
+  const std::vector<StereoFrame> frames(3, frame);
+  AugmentOptions options = crop_options(64, 96);
+  options.eraser_probability = 1.0;
+  TrainingRng per_clip_rng(8);
+  const TrainingClip per_clip = augment_clip(frames, per_clip_rng, options);
+  EXPECT_EQ(max_abs_difference(per_clip.student_right[0], per_clip.student_right[2]), 0.0);
+  options.photometric_per_frame = true;
+  TrainingRng rng(8), replay(8);
+  const TrainingClip clip = augment_clip(frames, rng, options);
+  const cv::Size size = frame.left.size();
+  std::vector<PhotometricDraw> draws{draw_photometric(replay, size, options)};
+  const SpatialDraw spatial = draw_spatial(replay, size, options);
+  draws.push_back(draw_photometric(replay, size, options));
+  draws.push_back(draw_photometric(replay, size, options));
+  for (int t = 0; t < 3; ++t) {
+    cv::Mat left = frame.left.clone(), right = frame.right.clone();
+    apply_photometric(left, right, draws[t]);
+    EXPECT_EQ(max_abs_difference(clip.student_right[t],
+                                 crop_image(right, spatial, options, spatial.right_dy)),
+              0.0)
+        << "frame " << t;
+    EXPECT_EQ(max_abs_difference(clip.teacher_left[t], per_clip.teacher_left[t]), 0.0)
+        << "the crop and the teacher's view do not depend on the photometric draws";
+  }
+  EXPECT_GT(max_abs_difference(clip.student_right[0], clip.student_right[1]), 0.0);
+  EXPECT_GT(max_abs_difference(clip.student_right[1], clip.student_right[2]), 0.0);
+}
+
 TEST(Augmentation, RejectsBadInputs) {
   StereoFrame unlabelled = textured_frame(90, 120, 1.0f);
   unlabelled.disparity.release();

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "stages/training/training_losses.h"
@@ -221,6 +223,63 @@ TEST(Trainer, GradientHookSeesGradientsBeforeClipping) {
   };
   const StepResult result = trainer.step(tiny_batch(10));
   EXPECT_NEAR(hook_norm, result.grad_norm, 1e-4 * result.grad_norm);
+}
+
+TEST(Trainer, GradientNormsPerModuleGroupAddUpToTheTotal) {
+  Trainer trainer = make_trainer(tiny_options(TrainingStage::kI2V));
+  const StepResult result = trainer.step(tiny_batch(11));
+  double sum = 0;
+  for (const auto& [group, norm] : result.grad_norms) sum += norm * norm;
+  EXPECT_NEAR(std::sqrt(sum), result.grad_norm, 1e-4 * result.grad_norm);
+  for (const char* group : {"fusion", "gru", "context", "feature", "volume", "upsample"}) {
+    ASSERT_EQ(result.grad_norms.count(group), 1u) << group;
+  }
+  EXPECT_GT(result.grad_norms.at("fusion"), 0.0) << "the student's FVP clip term reaches it";
+  EXPECT_GT(result.grad_norms.at("gru"), 0.0);
+}
+
+TEST(Trainer, ModuleGroupsFollowTheParameterNames) {
+  EXPECT_EQ(module_group_of("fusion.0.conv_f.weight"), "fusion");
+  EXPECT_EQ(module_group_of("update_block.gru04.convz.weight"), "gru");
+  EXPECT_EQ(module_group_of("context_zqr_convs.0.weight"), "gru");
+  EXPECT_EQ(module_group_of("cnet.conv1.weight"), "context");
+  EXPECT_EQ(module_group_of("feature.conv4.weight"), "feature");
+  EXPECT_EQ(module_group_of("stem_2.0.weight"), "feature");
+  EXPECT_EQ(module_group_of("cost_agg.conv1.0.weight"), "volume");
+  EXPECT_EQ(module_group_of("corr_stem.conv.weight"), "volume");
+  EXPECT_EQ(module_group_of("spx_2_gru.conv1.weight"), "upsample");
+  Trainer trainer = make_trainer(tiny_options(TrainingStage::kPretrain));
+  for (const auto& item : trainer.student()->named_parameters()) {
+    const std::string group = module_group_of(item.key());
+    if (item.key().rfind("classifier", 0) == 0) EXPECT_EQ(group, "volume");
+    if (item.key().rfind("desc", 0) == 0) EXPECT_EQ(group, "feature");
+  }
+}
+
+// AdamW's first step moves every parameter by about lr (the update is m / sqrt(v) = sign(g)),
+// so the fusion's first step is fusion_lr_scale times that of the rest.
+TEST(Trainer, FusionLearningRateScaleMovesOnlyTheFusion) {
+  auto first_step_moves = [](double scale) {
+    TrainerOptions options = tiny_options(TrainingStage::kI2V);
+    options.fusion_lr_scale = scale;
+    options.weight_decay = 0.0;
+    Trainer trainer = make_trainer(options);
+    std::map<std::string, torch::Tensor> before;
+    for (const auto& item : trainer.student()->named_parameters()) {
+      before[item.key()] = item.value().clone();
+    }
+    trainer.step(tiny_batch(12));
+    std::map<std::string, double> moved;
+    for (const auto& item : trainer.student()->named_parameters()) {
+      double& m = moved[module_group_of(item.key())];
+      m = std::max(m, max_diff(item.value(), before[item.key()]));
+    }
+    return moved;
+  };
+  const auto plain = first_step_moves(1.0), scaled = first_step_moves(20.0);
+  EXPECT_NEAR(scaled.at("fusion") / plain.at("fusion"), 20.0, 0.5);
+  EXPECT_NEAR(scaled.at("gru"), plain.at("gru"), 1e-6);
+  EXPECT_NEAR(scaled.at("feature"), plain.at("feature"), 1e-6);
 }
 
 }  // namespace

@@ -41,6 +41,20 @@ TEST(TrainingLog, JsonLineRoundTrip) {
   EXPECT_THROW(parse_json_line("{\"step\": 1}", "test"), std::runtime_error);
 }
 
+TEST(TrainingLog, GradientNormsPerModuleRoundTripAndOldLogsStillRead) {
+  StepRecord a = record(4, false);
+  a.grad_norms = {{"fusion", 0.5}, {"gru", 12.0}};
+  const StepRecord b = parse_json_line(to_json_line(a), "test");
+  EXPECT_EQ(b.grad_norms, a.grad_norms);
+  // A line of an earlier build has no "grad_norms".
+  const StepRecord old = parse_json_line(
+      R"({"step": 1, "loss": 2, "image_loss": 2, "video_loss": 0, "lr": 1e-4, "confidence": null,)"
+      R"( "epe": null, "grad_norm": 3, "pairs_per_s": 1, "seconds": 1})",
+      "test");
+  EXPECT_TRUE(old.grad_norms.empty());
+  EXPECT_DOUBLE_EQ(old.grad_norm, 3.0);
+}
+
 TEST(TrainingLog, ResumeKeepsStepsUpToTheCheckpointAndDropsATornLine) {
   const std::string path = tistsl::testing::scratch_dir("training_log") + "/log.jsonl";
   {

@@ -12,8 +12,16 @@ add_library(tistsl_cli
   cli/train_launcher.cpp
   cli/protocol_command.cpp
   protocol/protocol_config.cpp
+  protocol/config_reader.cpp
+  protocol/training_config.cpp
+  protocol/synthetic_config.cpp
   protocol/protocol_data.cpp
+  protocol/protocol_timings.cpp
+  protocol/protocol_training.cpp
+  protocol/synthetic_data.cpp
   protocol/paper_tables.cpp
+  protocol/synthetic_tables.cpp
+  protocol/synthetic_table_text.cpp
   protocol/protocol_runner.cpp
   cli/convert_command.cpp
   cli/config_file.cpp

@@ -133,3 +133,211 @@ TEST(ProtocolConfig, GivenWeightsStandInForTraining) {
 
 }  // namespace
 }  // namespace tistsl::tools
+
+namespace tistsl::tools {
+namespace {
+
+// A synthetic config with the training stages `stages`, the methods `methods`, the synthetic
+// block's keys `data` and the training block's keys `training` besides common and stages.
+std::string synthetic_config(const std::string& stages, const std::string& methods,
+                             const std::string& data = R"("width": 96, "height": 64,
+      "source": {"seeds": [1]}, "train": {"seeds": [2]}, "test": {"seeds": [3]})",
+                             const std::string& training = R"("seeds": [0, 1],)") {
+  return R"({"protocol": "synthetic", "synthetic": {)" + data + R"(}, "training": {)" + training +
+         R"( "common": {"clip": 2}, "stages": [)" + stages + R"(]}, "methods": [)" + methods + "]}";
+}
+
+const char* kTableThreeStages = R"(
+    {"name": "P", "stage": "pretrain", "steps": 3},
+    {"name": "R1", "stage": "i2v", "from": "P", "steps": 2, "no_video": true},
+    {"name": "R2", "stage": "i2v", "from": "P", "steps": 2},
+    {"name": "R3", "stage": "i2v", "from": "P", "steps": 2, "no_fvp": true},
+    {"name": "R4", "stage": "v2v", "from": "R2", "steps": 2, "no_stcfm": true},
+    {"name": "R5", "stage": "v2v", "from": "R2", "steps": 2})";
+
+TEST(ProtocolConfig, CommittedSyntheticConfigRunsTableThreeAtACpuBudget) {
+  const ProtocolConfig c =
+      read_protocol_config(tistsl::testing::source_dir() + "/configs/protocol_synthetic.json");
+  EXPECT_EQ(c.protocol, "synthetic");
+  EXPECT_EQ(c.synthetic.width, 320);
+  EXPECT_EQ(c.synthetic.height, 256);
+  EXPECT_GE(c.synthetic.test.seeds.size(), 4u);
+  EXPECT_EQ(c.synthetic.test.frames, 24);
+  EXPECT_EQ(c.synthetic.train.domain, "target");
+  EXPECT_EQ(c.synthetic.source.domain, "source");
+  EXPECT_GE(c.training.seeds.size(), 2u);
+  EXPECT_EQ(c.training.init, "data/weights/tistsl_small_synthetic_int8.safetensors");
+  ASSERT_EQ(c.training.stages.size(), 6u);
+  EXPECT_TRUE(c.training.stages[0].shared);  // P trains once, on the source videos
+  for (std::size_t i = 1; i < c.training.stages.size(); ++i) {
+    const ProtocolStage& stage = c.training.stages[i];
+    EXPECT_FALSE(stage.shared) << stage.name;
+    EXPECT_EQ(stage.from, i <= 3 ? "P" : "R2") << stage.name;
+    EXPECT_EQ(stage.train.steps, c.training.stages[1].train.steps) << stage.name;
+    EXPECT_DOUBLE_EQ(stage.train.lr, 2e-4) << stage.name;
+    EXPECT_EQ(stage.train.dataset, "directory") << stage.name;
+  }
+  EXPECT_EQ(c.inference.iters, 12);
+  ASSERT_EQ(c.methods.size(), 19u);  // 6 rows x 3 modes and SGBM
+  EXPECT_EQ(c.methods[4].name, "R1 fvp");
+  EXPECT_EQ(c.methods[4].row, "R1");
+  EXPECT_EQ(c.methods[5].mode, "bidirectional");
+  EXPECT_EQ(c.methods.back().matcher, "sgbm");
+}
+
+TEST(ProtocolConfig, StagesChainUnlessFromSaysOtherwise) {
+  const ProtocolConfig chain = parse_protocol_config(
+      R"({"protocol": "scared", "methods": [{"name": "a", "weights": "v2v"}], "training":
+          {"stages": [{"stage": "pretrain", "steps": 1}, {"stage": "i2v", "steps": 1},
+                      {"stage": "v2v", "steps": 1}]}})",
+      "ok.json");
+  EXPECT_EQ(chain.training.stages[0].name, "pretrain");
+  EXPECT_EQ(chain.training.stages[0].from, "init");
+  EXPECT_EQ(chain.training.stages[2].from, "i2v");
+  EXPECT_EQ(chain.training.stages[1].train.dataset, "scared");
+  const ProtocolConfig graph = parse_protocol_config(
+      synthetic_config(kTableThreeStages, R"({"name": "R5", "weights": "R5"})"), "ok.json");
+  EXPECT_EQ(graph.training.stages[4].from, "R2");
+  EXPECT_EQ(graph.training.stages[4].train.clip, 2);  // common keys reach every stage
+  EXPECT_TRUE(graph.training.stages[4].train.no_stcfm);
+  EXPECT_EQ(graph.training.seeds, (std::vector<uint64_t>{0, 1}));
+  EXPECT_EQ(graph.test_frames, 0u);  // every frame of the generated videos
+}
+
+TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
+  const ProtocolConfig c = parse_protocol_config(
+      R"({"protocol": "scared", "methods": [{"name": "a", "weights": "i2v"}], "training": {
+          "common": {"fusion_lr_scale": 0.1, "frame_augment": true, "momentum": 0.99},
+          "stages": [{"stage": "i2v", "steps": 1, "fusion_lr_scale": 0.5, "seed": 7}]}})",
+      "ok.json");
+  const stages::TrainConfig& t = c.training.stages[0].train;
+  EXPECT_DOUBLE_EQ(t.fusion_lr_scale, 0.5);  // the stage's own key wins over common
+  EXPECT_TRUE(t.frame_augment);
+  EXPECT_DOUBLE_EQ(t.momentum, 0.99);
+  EXPECT_EQ(t.seed, 7u);
+}
+
+TEST(ProtocolConfig, ModesListStandsForOneMethodPerMode) {
+  const ProtocolConfig c = parse_protocol_config(
+      synthetic_config(kTableThreeStages,
+                       R"({"name": "R2", "weights": "R2", "modes": ["ip", "bidirectional"]},
+                          {"name": "SGBM"})"),
+      "ok.json");
+  ASSERT_EQ(c.methods.size(), 3u);
+  EXPECT_EQ(c.methods[0].name, "R2 ip");
+  EXPECT_EQ(c.methods[1].name, "R2 bidirectional");
+  EXPECT_EQ(c.methods[1].row, "R2");
+  EXPECT_EQ(c.methods[1].entry, 0u);
+  EXPECT_EQ(c.methods[2].name, "SGBM");
+  EXPECT_EQ(c.methods[2].row, "SGBM");
+}
+
+TEST(ProtocolConfig, GivenWeightsForAllFoldsStandInForAStage) {
+  const ProtocolConfig c = parse_protocol_config(
+      R"({"protocol": "synthetic", "synthetic": {"train": {"seeds": [2]}, "test": {"seeds": [3]}},
+          "training": {"seeds": [0], "stages": [{"name": "P", "stage": "pretrain", "steps": 1}]},
+          "weights": {"all": {"P": "p.safetensors"}, "seed_7": {"P": "p7.safetensors"}},
+          "methods": [{"name": "P", "weights": "P"}]})",
+      "ok.json");
+  EXPECT_EQ(given_weights(c, "seed_0", "P"), "p.safetensors");
+  EXPECT_EQ(given_weights(c, "seed_7", "P"), "p7.safetensors");  // a fold's own win
+  EXPECT_TRUE(c.synthetic.source.seeds.empty());  // no source video needed: P is given
+}
+
+TEST(ProtocolConfig, BadSyntheticConfigsFailWithOneLine) {
+  const char* r5 = R"({"name": "R5", "weights": "R5"})";
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5, R"("test": {"sedes": [3]})"),
+                         "key 'synthetic.test.sedes' is not a known key");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5, R"("train": {"seeds": [2]})"),
+                         "key 'synthetic.test.seeds' must list at least one seed");
+  expect_one_line_naming(
+      synthetic_config(
+          kTableThreeStages, r5,
+          R"("source": {"seeds": [1]}, "train": {"seeds": [2]}, "test": {"seeds": [2]})"),
+      "key 'synthetic.test.seeds' holds seed 2, which synthetic.train.seeds also holds");
+  expect_one_line_naming(
+      synthetic_config(kTableThreeStages, r5, R"("train": {"seeds": [2]}, "test": {"seeds": [3]})"),
+      "key 'synthetic.source.seeds' is empty, but stage 'P' trains on the source videos");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5,
+                                          R"("source": {"seeds": [1]}, "train": {"seeds": [2],
+                                             "domain": "mars"}, "test": {"seeds": [3]})"),
+                         "key 'synthetic.train.domain'");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5,
+                                          R"("source": {"seeds": [1]}, "train": {"seeds": [2],
+                                             "frames": 1}, "test": {"seeds": [3]})"),
+                         "key 'synthetic.train.frames' is 1, fewer than the 2-frame clips");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5,
+                                          R"("source": {"seeds": [1]}, "train": {"seeds": [2]},
+                                             "test": {"seeds": [3], "frames": 1})"),
+                         "key 'synthetic.test.frames'");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5, R"("test": {"seeds": [3]},
+                                             "width": 8)"),
+                         "key 'synthetic.width'");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5, R"("source": {"seeds": [1]},
+                                             "train": {"seeds": [2]}, "test": {"seeds": [3]})",
+                                          ""),
+                         "key 'training.seeds' must list at least one training seed");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, r5, R"("source": {"seeds": [1]},
+                                             "train": {"seeds": [2]}, "test": {"seeds": [3]})",
+                                          R"("seeds": [4, 4],)"),
+                         "key 'training.seeds' repeats seed 4");
+  expect_one_line_naming(R"({"protocol": "synthetic", "methods": [{"name": "SGBM"}]})",
+                         "key 'synthetic' is required by protocol synthetic");
+  expect_one_line_naming(R"({"protocol": "scared", "synthetic": {}, "methods": [{"name": "a"}]})",
+                         "key 'synthetic' is only used by protocol synthetic");
+  expect_one_line_naming(
+      R"({"protocol": "scared", "training": {"seeds": [1]}, "methods": [{"name": "a"}]})",
+      "key 'training.seeds' is only used by protocol synthetic");
+}
+
+TEST(ProtocolConfig, BadStageGraphsAndRowsFailWithOneLine) {
+  const char* r5 = R"({"name": "R5", "weights": "R5"})";
+  expect_one_line_naming(
+      synthetic_config(R"({"name": "P", "stage": "pretrain", "steps": 1},
+                          {"name": "R5", "stage": "v2v", "from": "R9", "steps": 1})",
+                       r5),
+      "key 'training.stages[1].from' names no stage listed before it ('R9'; it may name 'P', or "
+      "'init')");
+  expect_one_line_naming(
+      synthetic_config(R"({"name": "R5", "stage": "v2v", "from": "R2", "steps": 1},
+                          {"name": "R2", "stage": "i2v", "steps": 1})",
+                       r5),
+      "key 'training.stages[0].from' names no stage listed before it ('R2'");
+  expect_one_line_naming(
+      synthetic_config(R"({"name": "R2", "stage": "i2v", "steps": 1},
+                          {"name": "P", "stage": "pretrain", "from": "R2", "steps": 1})",
+                       r5),
+      "key 'training.stages[1].from' makes the stage trained once for all folds, but it starts "
+      "from 'R2'");
+  expect_one_line_naming(
+      synthetic_config(R"({"name": "init", "stage": "pretrain", "steps": 1})", r5),
+      "key 'training.stages[0].name'");
+  expect_one_line_naming(synthetic_config(R"({"name": "P", "stage": "pretrain", "steps": 1},
+                                             {"name": "P", "stage": "i2v", "steps": 1})",
+                                          r5),
+                         "key 'training.stages' names stage 'P' twice");
+  // A row named after Table III must train as that row.
+  expect_one_line_naming(
+      synthetic_config(kTableThreeStages, R"({"name": "R1", "weights": "R2"})"),
+      "key 'methods[0].weights' gives row 'R1' (Table III: I2V on the keyframe "
+      "labels only (no video)) the stage 'R2', which is i2v with no_video false");
+  expect_one_line_naming(
+      synthetic_config(kTableThreeStages, R"({"name": "SGBM"}, {"name": "R4", "weights": "R5"})"),
+      "key 'methods[1].weights' gives row 'R4'");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, R"({"name": "X", "weights": "R9"})"),
+                         "key 'methods[0].weights' names no training stage ('R9') and is not a "
+                         ".safetensors file");
+  expect_one_line_naming(
+      synthetic_config(kTableThreeStages, R"({"name": "R2", "weights": "R2", "mode": "ip",
+                                              "modes": ["fvp"]})"),
+      "key 'methods[0].modes' and 'mode' exclude each other");
+  expect_one_line_naming(synthetic_config(kTableThreeStages, R"({"name": "R2", "weights": "R2",
+                                              "modes": ["fvp", "sideways"]})"),
+                         "key 'methods[0].modes' must be ip, fvp or bidirectional, got 'sideways'");
+  expect_one_line_naming(
+      synthetic_config(kTableThreeStages, R"({"name": "R2", "weights": "R2", "modes": []})"),
+      "key 'methods[0].modes' must list at least one mode");
+}
+
+}  // namespace
+}  // namespace tistsl::tools

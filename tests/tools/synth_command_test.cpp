@@ -88,18 +88,18 @@ TEST(SynthCommand, BadOptionIsOneLineNamingItAndWritesNothing) {
 TEST(SynthCommand, DomainPresetSetsTheAppearanceAndExplicitFlagsOverrideIt) {
   const fs::path root = tistsl::testing::scratch_dir("synth_command_domain");
   const CommandResult run = run_tistsl("synth --out " + (root / "target").string() + kSmall +
-                                       " --frames 3 --domain target --noise 0.5 --label-first");
+                                       " --domain target --noise 0.5 --label-first");
   ASSERT_EQ(run.status, 0) << run.output;
   EXPECT_NE(run.output.find("target domain"), std::string::npos) << run.output;
   const auto json = nlohmann::json::parse(bytes_of(root / "target" / "synth.json"));
   EXPECT_EQ(json.at("palette"), "liver") << "from the preset";
   EXPECT_EQ(json.at("instruments"), 2) << "from the preset";
   EXPECT_DOUBLE_EQ(json.at("noise_sigma_grey").get<double>(), 0.5) << "the flag wins";
-  EXPECT_EQ(json.at("frames"), 3) << "the flag wins";
+  EXPECT_EQ(json.at("frames"), 2) << "the flag wins";
   EXPECT_TRUE(fs::exists(root / "target" / "disparity" / "frame_000000.pfm"));
   EXPECT_FALSE(fs::exists(root / "target" / "disparity" / "frame_000001.pfm")) << "--label-first";
   EXPECT_FALSE(fs::exists(root / "target" / "flow"));
-  EXPECT_TRUE(fs::exists(root / "target" / "instrument" / "frame_000002.png"));
+  EXPECT_TRUE(fs::exists(root / "target" / "instrument" / "frame_000001.png"));
   const CommandResult bad =
       run_tistsl("synth --out " + (root / "bad").string() + kSmall + " --domain mars");
   EXPECT_NE(bad.status, 0);

@@ -1,5 +1,6 @@
 #include "tools/cli/protocol_command.h"
 
+#include <cstdint>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -17,6 +18,7 @@ namespace {
 struct ProtocolFlags {
   std::string config, root, train_root, out, device, init, pretrain_dataset;
   std::vector<int> folds, subjects;
+  std::vector<uint64_t> seeds;
   std::size_t test_frames = 0;
   int threads = -1;
   double baseline_mm = -1.0;
@@ -41,6 +43,7 @@ void apply_flags(const ProtocolFlags& f, ProtocolConfig& c) {
   if (!f.out.empty()) c.out = f.out;
   if (!f.folds.empty()) c.folds = f.folds;
   if (!f.subjects.empty()) c.subjects = f.subjects;
+  if (!f.seeds.empty()) c.training.seeds = f.seeds;
   if (f.test_frames > 0) c.test_frames = f.test_frames;
   if (f.baseline_mm >= 0) c.hamlyn_baseline_mm = f.baseline_mm;
   if (!f.init.empty()) c.training.init = f.init;
@@ -81,16 +84,20 @@ void add_common(CLI::App* c, ProtocolFlags& f) {
       ->check(CLI::ExistingFile);
   c->add_option("--out", f.out, "output folder (default: the config's out)");
   c->add_option("--test-frames", f.test_frames, "first N frames of every test video");
-  c->add_option("--subjects", f.subjects, "SCARED subjects (dataset_N), comma-separated")
-      ->delimiter(',');
   c->add_option("--threads", f.threads, "threads of training and inference (0 = all cores)");
   c->add_option("--device", f.device, "cpu | cuda | cuda:N, training and inference");
   c->add_option("--plugin", f.plugins, "stage plugin (shared library); repeatable");
-  c->add_option("--init", f.init, "initial weights of the first training stage");
+  c->add_option("--init", f.init,
+                "training.init: the weights that stages from \"init\" start from");
   c->add_option("--pretrain-data", f.pretrain_data,
                 "data of the pretrain stage (trained once for all folds); repeatable");
   c->add_option("--pretrain-dataset", f.pretrain_dataset, "kind of --pretrain-data (sceneflow)");
-  c->add_flag("--dry-run", f.dry_run, "print the plan (folds, training, runs) and stop");
+  c->add_flag("--dry-run", f.dry_run, "print the plan (data, folds, training, runs) and stop");
+}
+
+void add_subjects(CLI::App* c, ProtocolFlags& f) {
+  c->add_option("--subjects", f.subjects, "SCARED subjects (dataset_N), comma-separated")
+      ->delimiter(',');
 }
 
 }  // namespace
@@ -102,6 +109,7 @@ void add_protocol_command(CLI::App& app, pipeline::StageRegistry& registry) {
   CLI::App* s = protocol->add_subcommand(
       "scared", "SCARED 5-fold leave-one-subject-out cross-validation (paper Table I, left)");
   add_common(s, *scared);
+  add_subjects(s, *scared);
   s->add_option("--root", scared->root, "SCARED release (dataset_N/keyframe_M folders)");
   s->add_option("--folds", scared->folds, "held-out subjects to run, comma-separated (all)")
       ->delimiter(',');
@@ -110,11 +118,20 @@ void add_protocol_command(CLI::App& app, pipeline::StageRegistry& registry) {
   CLI::App* h = protocol->add_subcommand(
       "hamlyn", "train on the SCARED subjects, test on Hamlyn (paper Table I, right)");
   add_common(h, *hamlyn);
+  add_subjects(h, *hamlyn);
   h->add_option("--root", hamlyn->root, "rectified Hamlyn release (rectifiedXX folders)");
   h->add_option("--train-root", hamlyn->train_root, "SCARED release to train on");
   h->add_option("--exclude", hamlyn->exclude, "Hamlyn sequence to leave out; repeatable");
   h->add_option("--baseline-mm", hamlyn->baseline_mm, "Hamlyn stereo baseline, mm");
   h->callback([hamlyn, &registry] { run("hamlyn", *hamlyn, registry); });
+  auto synthetic = std::make_shared<ProtocolFlags>();
+  CLI::App* y = protocol->add_subcommand(
+      "synthetic",
+      "paper Table III rows (P, I2V and V2V ablations) on generated source / target video");
+  add_common(y, *synthetic);
+  y->add_option("--seeds", synthetic->seeds, "training seeds (one fold each), comma-separated")
+      ->delimiter(',');
+  y->callback([synthetic, &registry] { run("synthetic", *synthetic, registry); });
 }
 
 }  // namespace tistsl::tools

@@ -1,9 +1,8 @@
 #include "tools/protocol/protocol_config.h"
 
 #include <algorithm>
-#include <cmath>
 #include <fstream>
-#include <limits>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -11,221 +10,52 @@
 
 #include "stages/datasets/scared.h"
 #include "stages/eval/sequence_evaluator.h"
-#include "stages/training/training_data.h"
+#include "tools/protocol/config_reader.h"
+#include "tools/protocol/synthetic_config.h"
+#include "tools/protocol/training_config.h"
 
 namespace tistsl::tools {
 
 namespace {
 
 using nlohmann::json;
+using Reader = ConfigReader;
 
-// Reads typed values out of one JSON object; every error names the file and the key path.
-class Reader {
- public:
-  Reader(const std::string& source, const json& object, std::string path)
-      : source_(source), object_(object), path_(std::move(path)) {
-    if (!object_.is_object()) fail("", "must be an object, got " + object_.dump());
-  }
-
-  [[noreturn]] void fail(const std::string& key, const std::string& rule) const {
-    const std::string name = key.empty() ? path_ : (path_.empty() ? key : path_ + "." + key);
-    throw std::runtime_error("config '" + source_ + "': key '" + name + "' " + rule);
-  }
-
-  // Throws for a key outside `allowed` (keys starting with '_' are comments).
-  void only(const std::set<std::string>& allowed) const {
-    for (const auto& item : object_.items()) {
-      if (item.key().rfind('_', 0) == 0 || allowed.count(item.key())) continue;
-      fail(item.key(), "is not a known key");
-    }
-  }
-
-  bool has(const std::string& key) const { return object_.contains(key); }
-  Reader object(const std::string& key) const {
-    return Reader(source_, object_.at(key), path_.empty() ? key : path_ + "." + key);
-  }
-  const json& raw(const std::string& key) const { return object_.at(key); }
-
-  void get(const std::string& key, std::string& out) const {
-    if (!has(key)) return;
-    if (!raw(key).is_string()) fail(key, "must be a string, got " + raw(key).dump());
-    out = raw(key).get<std::string>();
-  }
-  void get(const std::string& key, bool& out) const {
-    if (!has(key)) return;
-    if (!raw(key).is_boolean()) fail(key, "must be true or false, got " + raw(key).dump());
-    out = raw(key).get<bool>();
-  }
-  void get(const std::string& key, double& out) const {
-    if (!has(key)) return;
-    if (!raw(key).is_number() || !std::isfinite(raw(key).get<double>())) {
-      fail(key, "must be a finite number, got " + raw(key).dump());
-    }
-    out = raw(key).get<double>();
-  }
-  template <typename Int>
-  void get_int(const std::string& key, Int& out, int64_t min) const {
-    if (!has(key)) return;
-    const json& value = raw(key);
-    if (!value.is_number_integer() || value.get<int64_t>() < min ||
-        value.get<int64_t>() > std::numeric_limits<int>::max()) {
-      fail(key, "must be an integer >= " + std::to_string(min) + ", got " + value.dump());
-    }
-    out = static_cast<Int>(value.get<int64_t>());
-  }
-  void get(const std::string& key, std::vector<std::string>& out) const {
-    if (!has(key)) return;
-    const json& value = raw(key);
-    bool ok = value.is_array();
-    for (const json& item : value) ok = ok && item.is_string();
-    if (!ok) fail(key, "must be a list of strings, got " + value.dump());
-    out = value.get<std::vector<std::string>>();
-  }
-  void get(const std::string& key, std::vector<int>& out) const {
-    if (!has(key)) return;
-    const json& value = raw(key);
-    bool ok = value.is_array();
-    for (const json& item : value) ok = ok && item.is_number_integer() && item.get<int>() >= 1;
-    if (!ok) fail(key, "must be a list of integers >= 1, got " + value.dump());
-    out = value.get<std::vector<int>>();
-  }
-  Reader element(const std::string& key, std::size_t i) const {
-    return Reader(source_, raw(key).at(i),
-                  (path_.empty() ? key : path_ + "." + key) + "[" + std::to_string(i) + "]");
-  }
-  std::size_t list_size(const std::string& key) const {
-    if (!has(key)) return 0;
-    if (!raw(key).is_array()) fail(key, "must be a list, got " + raw(key).dump());
-    return raw(key).size();
-  }
-
- private:
-  const std::string& source_;
-  const json& object_;
-  std::string path_;
-};
-
-const std::set<std::string> kTrainKeys = {"batch",
-                                          "clip",
-                                          "crop",
-                                          "iters",
-                                          "lr",
-                                          "weight_decay",
-                                          "momentum",
-                                          "eps",
-                                          "tau",
-                                          "no_video",
-                                          "no_fvp",
-                                          "no_stcfm",
-                                          "augment",
-                                          "seed",
-                                          "threads",
-                                          "device",
-                                          "checkpoint_every",
-                                          "log_every"};
-
-void read_train_keys(const Reader& r, stages::TrainConfig& c) {
-  r.get_int("batch", c.batch, 1);
-  r.get_int("clip", c.clip, 1);
-  if (r.has("crop")) {
-    std::string crop;
-    r.get("crop", crop);
-    try {
-      stages::parse_crop(crop, c);
-    } catch (const std::invalid_argument& error) {
-      r.fail("crop", std::string("is bad: ") + error.what());
-    }
-  }
-  r.get_int("iters", c.iters, 1);
-  r.get("lr", c.lr);
-  r.get("weight_decay", c.weight_decay);
-  r.get("momentum", c.momentum);
-  r.get("eps", c.eps);
-  r.get("tau", c.tau);
-  r.get("no_video", c.no_video);
-  r.get("no_fvp", c.no_fvp);
-  r.get("no_stcfm", c.no_stcfm);
-  r.get("augment", c.augment);
-  int64_t seed = static_cast<int64_t>(c.seed);
-  r.get_int("seed", seed, 0);
-  c.seed = static_cast<uint64_t>(seed);
-  r.get_int("threads", c.threads, 0);
-  r.get("device", c.device);
-  r.get_int("checkpoint_every", c.checkpoint_every, 1);
-  r.get_int("log_every", c.log_every, 1);
+bool is_mode(const std::string& mode) {
+  return mode == "ip" || mode == "fvp" || mode == "bidirectional";
 }
 
-ProtocolStage read_stage(const Reader& r, const stages::TrainConfig& common) {
-  std::set<std::string> keys = kTrainKeys;
-  keys.insert({"stage", "steps", "data", "dataset"});
-  r.only(keys);
-  ProtocolStage stage;
-  stage.train = common;
-  if (!r.has("stage")) r.fail("stage", "is required (pretrain | i2v | v2v)");
-  r.get("stage", stage.train.stage);
-  if (!is_stage_name(stage.train.stage)) {
-    r.fail("stage", "must be pretrain, i2v or v2v, got '" + stage.train.stage + "'");
-  }
-  if (!r.has("steps")) r.fail("steps", "is required (optimizer steps of the stage)");
-  r.get_int("steps", stage.train.steps, 1);
-  r.get("data", stage.train.data);
-  stage.train.dataset = "scared";
-  r.get("dataset", stage.train.dataset);
-  const std::vector<std::string> kinds = stages::training_data_kinds();
-  if (std::find(kinds.begin(), kinds.end(), stage.train.dataset) == kinds.end()) {
-    r.fail("dataset", "names no training data kind, got '" + stage.train.dataset + "'");
-  }
-  stage.shared = !stage.train.data.empty();
-  read_train_keys(r, stage.train);
-  // The rest of TrainConfig's rules, with placeholders for what the runner fills in.
-  stages::TrainConfig check = stage.train;
-  check.out = "out";
-  if (check.data.empty()) check.data = {"data"};
-  try {
-    stages::validate(check);
-  } catch (const std::invalid_argument& error) {
-    r.fail("", std::string("is not a valid training stage: ") + error.what());
-  }
-  return stage;
-}
-
-ProtocolTraining read_training(const Reader& r) {
-  r.only({"init", "preset", "common", "stages"});
-  ProtocolTraining training;
-  r.get("init", training.init);
-  r.get("preset", training.preset);
-  stages::TrainConfig common;
-  if (r.has("common")) {
-    const Reader c = r.object("common");
-    c.only(kTrainKeys);
-    read_train_keys(c, common);
-  }
-  for (std::size_t i = 0; i < r.list_size("stages"); ++i) {
-    training.stages.push_back(read_stage(r.element("stages", i), common));
-    const bool after_fold_stage = i > 0 && !training.stages[i - 1].shared;
-    if (training.stages.back().shared && after_fold_stage) {
-      r.element("stages", i)
-          .fail("data",
-                "is given, but a stage trained per fold comes before it (stages with "
-                "their own data are trained once, so they must come first)");
+// The entry's modes: `mode` (default fvp) or the list `modes`.
+std::vector<std::string> read_modes(const Reader& r) {
+  std::vector<std::string> modes = {"fvp"};
+  if (r.has("mode") && r.has("modes")) r.fail("modes", "and 'mode' exclude each other");
+  if (r.has("mode")) r.get("mode", modes.front());
+  r.get("modes", modes);
+  if (modes.empty()) r.fail("modes", "must list at least one mode");
+  const std::string key = r.has("modes") ? "modes" : "mode";
+  for (std::size_t i = 0; i < modes.size(); ++i) {
+    if (!is_mode(modes[i])) {
+      r.fail(key, "must be ip, fvp or bidirectional, got '" + modes[i] + "'");
+    }
+    if (std::find(modes.begin(), modes.begin() + i, modes[i]) != modes.begin() + i) {
+      r.fail(key, "repeats '" + modes[i] + "'");
     }
   }
-  return training;
+  return modes;
 }
 
-ProtocolMethod read_method(const Reader& r) {
-  r.only({"name", "matcher", "weights", "mode", "iters", "post", "transforms", "settings"});
+std::vector<ProtocolMethod> read_method(const Reader& r) {
+  r.only(
+      {"name", "matcher", "weights", "mode", "modes", "iters", "post", "transforms", "settings"});
   ProtocolMethod m;
   if (!r.has("name")) r.fail("name", "is required (the table row)");
   r.get("name", m.name);
   if (m.name.empty()) r.fail("name", "must not be empty");
+  m.row = m.name;
   r.get("weights", m.weights);
   m.matcher = m.weights.empty() ? "sgbm" : "tis";
   r.get("matcher", m.matcher);
-  r.get("mode", m.mode);
-  if (m.mode != "ip" && m.mode != "fvp" && m.mode != "bidirectional") {
-    r.fail("mode", "must be ip, fvp or bidirectional, got '" + m.mode + "'");
-  }
+  const std::vector<std::string> modes = read_modes(r);
   r.get_int("iters", m.iters, 1);
   r.get("post", m.post);
   r.get("transforms", m.transforms);
@@ -236,9 +66,15 @@ ProtocolMethod read_method(const Reader& r) {
     }
   }
   if (m.matcher == "tis" && m.weights.empty()) {
-    r.fail("weights", "is required with matcher tis (a stage: pretrain | i2v | v2v, or a file)");
+    r.fail("weights", "is required with matcher tis (a training stage's name, or a file)");
   }
-  return m;
+  std::vector<ProtocolMethod> methods;
+  for (const std::string& mode : modes) {
+    methods.push_back(m);
+    methods.back().mode = mode;
+    if (r.has("modes")) methods.back().name = m.row + " " + mode;
+  }
+  return methods;
 }
 
 ProtocolInference read_inference(const Reader& r) {
@@ -264,7 +100,6 @@ std::vector<GivenWeights> read_weights(const Reader& r, const json& object) {
   for (const auto& fold : object.items()) {
     if (fold.key().rfind('_', 0) == 0) continue;
     const Reader stages = r.object(fold.key());
-    stages.only({"pretrain", "i2v", "v2v"});
     for (const auto& stage : fold.value().items()) {
       GivenWeights w{fold.key(), stage.key(), ""};
       stages.get(stage.key(), w.path);
@@ -303,6 +138,17 @@ bool is_stage_name(const std::string& weights) {
   return weights == "pretrain" || weights == "i2v" || weights == "v2v";
 }
 
+const ProtocolStage* find_stage(const ProtocolConfig& config, const std::string& name) {
+  for (const ProtocolStage& stage : config.training.stages) {
+    if (stage.name == name) return &stage;
+  }
+  return nullptr;
+}
+
+bool names_stage(const ProtocolConfig& config, const std::string& weights) {
+  return is_stage_name(weights) || find_stage(config, weights) != nullptr;
+}
+
 ProtocolConfig parse_protocol_config(const std::string& text, const std::string& source) {
   json document;
   try {
@@ -312,19 +158,27 @@ ProtocolConfig parse_protocol_config(const std::string& text, const std::string&
   }
   const Reader r(source, document, "");
   r.only({"protocol", "root", "train_root", "subjects", "folds", "test_frames", "exclude_sequences",
-          "exclude_sizes", "hamlyn_baseline_mm", "plugins", "training", "weights", "inference",
-          "evaluation", "methods", "out"});
+          "exclude_sizes", "hamlyn_baseline_mm", "plugins", "synthetic", "training", "weights",
+          "inference", "evaluation", "methods", "out"});
   ProtocolConfig c;
   c.source = source;
   c.subjects = stages::scared_paper_subjects();
-  if (!r.has("protocol")) r.fail("protocol", "is required (scared | hamlyn)");
+  if (!r.has("protocol")) r.fail("protocol", "is required (scared | hamlyn | synthetic)");
   r.get("protocol", c.protocol);
-  if (c.protocol != "scared" && c.protocol != "hamlyn") {
-    r.fail("protocol", "must be scared or hamlyn, got '" + c.protocol + "'");
+  if (c.protocol != "scared" && c.protocol != "hamlyn" && c.protocol != "synthetic") {
+    r.fail("protocol", "must be scared, hamlyn or synthetic, got '" + c.protocol + "'");
   }
-  c.test_frames = c.protocol == "scared" ? 60 : 500;
+  // Synthetic test videos are as long as the config makes them: 0 = every frame.
+  c.test_frames = c.protocol == "scared" ? 60 : c.protocol == "hamlyn" ? 500 : 0;
   read_data_keys(r, c);
-  if (r.has("training")) c.training = read_training(r.object("training"));
+  if (c.protocol == "synthetic" && !r.has("synthetic")) {
+    r.fail("synthetic", "is required by protocol synthetic (the videos to generate)");
+  }
+  if (r.has("synthetic")) {
+    if (c.protocol != "synthetic") r.fail("synthetic", "is only used by protocol synthetic");
+    c.synthetic = read_synthetic(r.object("synthetic"));
+  }
+  if (r.has("training")) c.training = read_training(r.object("training"), c.protocol);
   if (r.has("weights")) c.weights = read_weights(r.object("weights"), r.raw("weights"));
   if (r.has("inference")) c.inference = read_inference(r.object("inference"));
   if (r.has("evaluation")) {
@@ -334,7 +188,10 @@ ProtocolConfig parse_protocol_config(const std::string& text, const std::string&
     e.get("depth", c.depth);
   }
   for (std::size_t i = 0; i < r.list_size("methods"); ++i) {
-    c.methods.push_back(read_method(r.element("methods", i)));
+    for (ProtocolMethod& m : read_method(r.element("methods", i))) {
+      m.entry = i;
+      c.methods.push_back(std::move(m));
+    }
   }
   validate(c);
   return c;
@@ -350,33 +207,62 @@ ProtocolConfig read_protocol_config(const std::string& path) {
 
 std::string given_weights(const ProtocolConfig& config, const std::string& fold,
                           const std::string& stage) {
+  std::string for_all;
   for (const GivenWeights& w : config.weights) {
     if (w.fold == fold && w.stage == stage) return w.path;
+    if (w.fold == "all" && w.stage == stage) for_all = w.path;
   }
-  return "";
+  return for_all;
 }
 
-void validate(const ProtocolConfig& c) {
-  const auto fail = [&c](const std::string& key, const std::string& rule) {
-    throw std::runtime_error("config '" + c.source + "': key '" + key + "' " + rule);
-  };
-  try {
-    stages::parse_eval_protocol(c.eval_protocol);
-  } catch (const std::invalid_argument& error) {
-    fail("evaluation.protocol", error.what());
-  }
-  if (c.methods.empty()) fail("methods", "must list at least one method");
-  std::set<std::string> names, trained;
+namespace {
+
+using Fail = std::function<void(const std::string&, const std::string&)>;
+
+void validate_stages(const ProtocolConfig& c, const Fail& fail) {
+  std::set<std::string> names;
   for (const ProtocolStage& stage : c.training.stages) {
-    if (!trained.insert(stage.train.stage).second) {
-      fail("training.stages", "names stage '" + stage.train.stage + "' twice");
+    if (!names.insert(stage.name).second) {
+      fail("training.stages", "names stage '" + stage.name + "' twice");
     }
   }
-  for (std::size_t i = 0; i < c.methods.size(); ++i) {
-    const ProtocolMethod& m = c.methods[i];
-    const std::string key = "methods[" + std::to_string(i) + "]";
+  for (const GivenWeights& w : c.weights) {
+    if (!names_stage(c, w.stage)) {
+      fail("weights." + w.fold + "." + w.stage,
+           "is not a known key (pretrain, i2v, v2v or a training stage's name)");
+    }
+  }
+  std::set<uint64_t> seeds;
+  for (uint64_t seed : c.training.seeds) {
+    if (!seeds.insert(seed).second) {
+      fail("training.seeds", "repeats seed " + std::to_string(seed));
+    }
+  }
+  if (c.protocol != "synthetic" && !c.training.seeds.empty()) {
+    fail("training.seeds", "is only used by protocol synthetic (its folds are training seeds)");
+  }
+  if (c.protocol == "synthetic" && c.training.seeds.empty()) {
+    fail("training.seeds", "must list at least one training seed (one fold each)");
+  }
+}
+
+void validate_methods(const ProtocolConfig& c, const Fail& fail) {
+  std::set<std::string> names;
+  for (const ProtocolMethod& m : c.methods) {
+    const std::string key = "methods[" + std::to_string(m.entry) + "]";
     if (!names.insert(m.name).second) fail(key + ".name", "repeats '" + m.name + "'");
-    if (!is_stage_name(m.weights) || trained.count(m.weights)) continue;
+    if (m.matcher != "tis" || find_stage(c, m.weights)) continue;
+    if (!is_stage_name(m.weights)) {
+      const std::string suffix = ".safetensors";
+      const bool file =
+          m.weights.size() > suffix.size() &&
+          m.weights.compare(m.weights.size() - suffix.size(), suffix.size(), suffix) == 0;
+      if (!file) {
+        fail(key + ".weights",
+             "names no training stage ('" + m.weights + "') and is not a .safetensors file");
+      }
+      continue;
+    }
     bool given = false;
     for (const GivenWeights& w : c.weights) given = given || w.stage == m.weights;
     if (!given) {
@@ -385,6 +271,22 @@ void validate(const ProtocolConfig& c) {
                                  "not give");
     }
   }
+}
+
+}  // namespace
+
+void validate(const ProtocolConfig& c) {
+  const Fail fail = [&c](const std::string& key, const std::string& rule) {
+    throw std::runtime_error("config '" + c.source + "': key '" + key + "' " + rule);
+  };
+  try {
+    stages::parse_eval_protocol(c.eval_protocol);
+  } catch (const std::invalid_argument& error) {
+    fail("evaluation.protocol", error.what());
+  }
+  if (c.methods.empty()) fail("methods", "must list at least one method");
+  validate_stages(c, fail);
+  validate_methods(c, fail);
   for (int subject : c.folds) {
     if (std::find(c.subjects.begin(), c.subjects.end(), subject) == c.subjects.end()) {
       fail("folds", "holds subject " + std::to_string(subject) + ", which is not in subjects");
@@ -393,6 +295,7 @@ void validate(const ProtocolConfig& c) {
   if (c.protocol == "scared" && c.subjects.size() < 2) {
     fail("subjects", "needs at least 2 subjects for leave-one-subject-out");
   }
+  if (c.protocol == "synthetic") validate_synthetic(c);
 }
 
 }  // namespace tistsl::tools

@@ -8,7 +8,9 @@
 #include "stages/datasets/hamlyn.h"
 #include "stages/datasets/scared.h"
 #include "stages/eval/folder_evaluation.h"
+#include "stages/io/flo.h"
 #include "stages/io/pfm.h"
+#include "tools/protocol/synthetic_data.h"
 
 namespace tistsl::tools {
 
@@ -54,6 +56,7 @@ stages::EvaluationOptions evaluation_options(const ProtocolConfig& config,
 }
 
 stages::Dataset open_test_dataset(const ProtocolConfig& config, const ProtocolFold& fold) {
+  if (config.protocol == "synthetic") return open_synthetic_test_data(config);
   if (config.protocol == "scared") {
     stages::ScaredOptions options;
     options.video = true;
@@ -65,6 +68,16 @@ stages::Dataset open_test_dataset(const ProtocolConfig& config, const ProtocolFo
   options.baseline_mm = config.hamlyn_baseline_mm;
   options.max_frames = config.test_frames;
   return stages::open_hamlyn(fold.test_root, options);
+}
+
+// RUN_DIR/FOLDER/NAME, which must exist.
+std::string existing_file(const std::string& run_dir, const char* folder, const std::string& name) {
+  const fs::path path = fs::path(run_dir) / folder / name;
+  if (!fs::is_regular_file(path)) {
+    const std::string what = std::string(folder) == "disparity" ? "prediction" : "confidence";
+    throw std::runtime_error(what + " '" + path.string() + "': missing");
+  }
+  return path.string();
 }
 
 }  // namespace
@@ -104,6 +117,7 @@ std::map<int, std::string> scared_subject_folders(const std::string& root,
 }
 
 std::vector<ProtocolFold> plan_folds(const ProtocolConfig& config) {
+  if (config.protocol == "synthetic") return synthetic_folds(config);
   std::vector<ProtocolFold> folds;
   if (config.protocol == "hamlyn") {
     if (config.root.empty())
@@ -111,7 +125,7 @@ std::vector<ProtocolFold> plan_folds(const ProtocolConfig& config) {
     if (config.train_root.empty()) {
       throw std::runtime_error("protocol hamlyn: --train-root (the SCARED release) is required");
     }
-    ProtocolFold fold{"all", {}, config.root};
+    ProtocolFold fold{"all", {}, config.root, std::nullopt};
     for (const auto& [subject, dir] : scared_subject_folders(config.train_root, config.subjects)) {
       fold.train_roots.push_back(dir);
     }
@@ -125,7 +139,7 @@ std::vector<ProtocolFold> plan_folds(const ProtocolConfig& config) {
         std::find(config.folds.begin(), config.folds.end(), held_out) == config.folds.end()) {
       continue;
     }
-    ProtocolFold fold{"subject_" + std::to_string(held_out), {}, dirs.at(held_out)};
+    ProtocolFold fold{"subject_" + std::to_string(held_out), {}, dirs.at(held_out), std::nullopt};
     for (int subject : config.subjects) {
       if (subject != held_out) fold.train_roots.push_back(dirs.at(subject));
     }
@@ -165,7 +179,8 @@ void write_ground_truth(TestSet& set, const std::string& folder, std::ostream& l
     fs::create_directories(dir);
     test.frames.clear();
     test.ground_truths.clear();
-    std::size_t labelled = 0;
+    test.flows.clear();
+    std::size_t labelled = 0, with_flow = 0;
     for (std::size_t i = 0; i < sequence.size(); ++i) {
       const stages::StereoFrame frame = sequence.read(i);
       const std::string path = (dir / (frame.name + ".pfm")).string();
@@ -174,14 +189,22 @@ void write_ground_truth(TestSet& set, const std::string& folder, std::ostream& l
       stages::write_pfm(path, known ? frame.disparity : cv::Mat::zeros(frame.left.size(), CV_32F));
       test.frames.push_back(frame.name);
       test.ground_truths.push_back(path);
+      if (frame.flow.empty()) continue;
+      fs::create_directories(dir / "flow");
+      test.flows.push_back((dir / "flow" / (frame.name + ".flo")).string());
+      stages::write_flo(test.flows.back(), frame.flow);
+      ++with_flow;
     }
+    // TEPE follows the flow only when every pair has it; otherwise it compares pixels in place.
+    if (with_flow + 1 < sequence.size()) test.flows.clear();
     log << "  test " << test.name << ": " << sequence.size() << " frames, " << labelled
-        << " with ground truth" << (test.evaluation.depth ? ", depth MAE" : "") << "\n";
+        << " with ground truth" << (test.flows.empty() ? "" : " and flow")
+        << (test.evaluation.depth ? ", depth MAE" : "") << "\n";
   }
 }
 
 stages::EvaluationResult evaluate_runs(const ProtocolConfig& config, const TestSet& set,
-                                       const std::vector<std::string>& run_dirs) {
+                                       const std::vector<std::string>& run_dirs, bool confidence) {
   std::vector<stages::SequenceMetrics> metrics;
   bool has_depth = false;
   for (std::size_t s = 0; s < set.sequences.size(); ++s) {
@@ -189,18 +212,26 @@ stages::EvaluationResult evaluate_runs(const ProtocolConfig& config, const TestS
     stages::SequenceFiles files;
     files.name = test.name;
     files.ground_truths = test.ground_truths;
+    files.flows = test.flows;
+    stages::EvaluationOptions options = test.evaluation;
     for (const std::string& frame : test.frames) {
-      const fs::path path = fs::path(run_dirs.at(s)) / "disparity" / (frame + ".pfm");
-      if (!fs::is_regular_file(path)) {
-        throw std::runtime_error("prediction '" + path.string() + "': missing");
+      files.predictions.push_back(existing_file(run_dirs.at(s), "disparity", frame + ".pfm"));
+      if (confidence) {
+        files.confidences.push_back(existing_file(run_dirs.at(s), "confidence", frame + ".png"));
       }
-      files.predictions.push_back(path.string());
     }
-    has_depth = has_depth || test.evaluation.depth.has_value();
-    metrics.push_back(stages::evaluate_sequence_files(files, test.evaluation));
+    if (confidence) {
+      // The same valid pixels as EPE, and Table III's error threshold of 1 px.
+      stages::ConfidenceOptions c;
+      c.min_disparity = options.codd.min_disparity;
+      c.max_disparity = options.codd.max_disparity;
+      options.confidence = c;
+    }
+    has_depth = has_depth || options.depth.has_value();
+    metrics.push_back(stages::evaluate_sequence_files(files, options));
   }
   return stages::summarize(std::move(metrics), stages::parse_eval_protocol(config.eval_protocol),
-                           has_depth);
+                           has_depth, confidence);
 }
 
 }  // namespace tistsl::tools

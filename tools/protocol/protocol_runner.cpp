@@ -12,9 +12,12 @@
 #include "stages/eval/results_text.h"
 #include "stages/eval/sequence_pictures.h"
 #include "tools/cli/infer_command.h"
-#include "tools/cli/train_command.h"
 #include "tools/protocol/paper_tables.h"
 #include "tools/protocol/protocol_data.h"
+#include "tools/protocol/protocol_timings.h"
+#include "tools/protocol/protocol_training.h"
+#include "tools/protocol/synthetic_data.h"
+#include "tools/protocol/synthetic_tables.h"
 
 namespace tistsl::tools {
 
@@ -22,76 +25,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using WeightsByStage = std::map<std::string, std::string>;
-
 // One method's run directories: [fold][test sequence].
 using RunDirs = std::vector<std::vector<std::string>>;
 
-// Index one past the last training stage a method uses (the chain is trained up to there).
-std::size_t stages_needed(const ProtocolConfig& c) {
-  std::size_t needed = 0;
-  for (std::size_t i = 0; i < c.training.stages.size(); ++i) {
-    for (const ProtocolMethod& m : c.methods) {
-      if (m.matcher == "tis" && m.weights == c.training.stages[i].train.stage) needed = i + 1;
-    }
-  }
-  return needed;
-}
+// Inference runs of this protocol run by what fixes their output (method, weights, test
+// sequence): a method whose weights are the same in every fold (a shared stage, a file, SGBM)
+// runs once on a test sequence that the folds share (the synthetic protocol's seeds).
+using RunCache = std::map<std::string, std::string>;
 
-// Trains (or reuses) one stage of the chain; returns its weights file.
-std::string train_stage(const ProtocolConfig& c, const ProtocolStage& stage,
-                        const ProtocolFold& fold, const std::string& init, bool dry_run,
-                        std::ostream& log) {
-  const std::string& name = stage.train.stage;
-  const fs::path dir = fs::path(c.out) / "train" / (stage.shared ? "shared" : fold.name) / name;
-  const std::string weights = (dir / "weights.safetensors").string();
-  const bool resume = fs::exists(dir / "checkpoint.safetensors");
-  if (fs::exists(weights)) {
-    log << "  " << name << ": reusing " << weights << "\n";
-    return weights;
-  }
-  log << "  " << name << ": " << (dry_run ? "would train " : "training ") << stage.train.steps
-      << " steps into " << dir.string() << (resume ? " (resuming)" : "")
-      << (init.empty() ? ", random initialisation" : ", from " + init) << "\n";
-  if (dry_run) return weights;
-  stages::TrainConfig config = stage.train;
-  config.out = dir.string();
-  config.init = init;
-  if (init.empty() && !c.training.preset.empty()) config.preset = c.training.preset;
-  if (config.data.empty()) config.data = fold.train_roots;
-  config.resume = resume;
-  run_train(config);  // tools/cli/train_command.h: the thread budget, then stages::run_training
-  if (!fs::exists(weights)) {
-    throw std::runtime_error("training '" + dir.string() + "': ended without weights.safetensors");
-  }
-  return weights;
-}
-
-// The weights of every stage the methods use for `fold`: given, reused or trained.
-WeightsByStage train_fold(const ProtocolConfig& c, const ProtocolFold& fold, bool dry_run,
-                          std::ostream& log) {
-  WeightsByStage weights;
-  std::string previous = c.training.init;
-  for (std::size_t i = 0; i < stages_needed(c); ++i) {
-    const ProtocolStage& stage = c.training.stages[i];
-    const std::string given = given_weights(c, fold.name, stage.train.stage);
-    if (!given.empty()) {
-      log << "  " << stage.train.stage << ": given weights " << given << "\n";
-      previous = given;
-    } else {
-      previous = train_stage(c, stage, fold, previous, dry_run, log);
-    }
-    weights[stage.train.stage] = previous;
-  }
-  for (const GivenWeights& w : c.weights) {
-    if (w.fold == fold.name && !weights.count(w.stage)) weights[w.stage] = w.path;
-  }
-  return weights;
-}
-
-std::string method_weights(const ProtocolMethod& m, const ProtocolFold& fold,
-                           const WeightsByStage& weights) {
-  if (m.matcher != "tis" || !is_stage_name(m.weights)) return m.weights;
+std::string method_weights(const ProtocolConfig& c, const ProtocolMethod& m,
+                           const ProtocolFold& fold, const WeightsByStage& weights) {
+  if (m.matcher != "tis" || !names_stage(c, m.weights)) return m.weights;
   const auto it = weights.find(m.weights);
   if (it == weights.end()) {
     throw std::runtime_error("method '" + m.name + "': fold " + fold.name +
@@ -124,26 +68,58 @@ InferOptions infer_options(const ProtocolConfig& c, const ProtocolMethod& m,
   return o;
 }
 
+// What every inference run of the protocol shares.
+struct RunContext {
+  pipeline::StageRegistry& registry;
+  ProtocolTimings& timings;
+  std::ostream& log;
+  RunCache runs;
+};
+
+struct MethodRun {
+  const ProtocolMethod& method;
+  const ProtocolFold& fold;
+  std::string weights;  // the file the method's weights name for this fold
+};
+
+// Infers (or reuses) one method on one test sequence; returns the run directory.
+std::string run_one(const ProtocolConfig& c, const MethodRun& r, TestSet& set,
+                    const TestSequence& test, const ProtocolRun& run, RunContext& context) {
+  const std::string key =
+      r.method.name + "\n" + r.weights + "\n" + set.dataset.root + "\n" + test.name;
+  const auto earlier = context.runs.find(key);
+  if (earlier != context.runs.end()) {
+    context.log << "  " << r.method.name << " on " << test.name << ": same run as "
+                << earlier->second << "\n";
+    return earlier->second;
+  }
+  const std::string step = "runs/" + slug(r.method.name) + "/" + r.fold.name + "/" + test.slug;
+  const fs::path dir = fs::path(c.out) / step;
+  context.runs[key] = dir.string();
+  const bool done = fs::exists(dir / "run.json");
+  context.log << "  " << r.method.name << " on " << test.name << ": "
+              << (done          ? "reusing "
+                  : run.dry_run ? "would run into "
+                                : "running into ")
+              << dir.string() << "\n";
+  if (done || run.dry_run) return dir.string();
+  stages::StereoSequence& sequence = *set.dataset.sequences[test.index].sequence;
+  const WallClock clock;
+  run_infer_on(infer_options(c, r.method, r.weights, dir.string()), context.registry, sequence,
+               set.dataset.root + " (" + test.name + ")");
+  context.timings.record(step, clock.seconds());
+  return dir.string();
+}
+
 // Infers (or reuses) the method on every test sequence of the fold; returns the run directories.
 std::vector<std::string> run_method(const ProtocolConfig& c, const ProtocolMethod& m,
                                     const ProtocolFold& fold, TestSet& set,
-                                    const WeightsByStage& weights, bool dry_run,
-                                    pipeline::StageRegistry& registry, std::ostream& log) {
+                                    const WeightsByStage& weights, const ProtocolRun& run,
+                                    RunContext& context) {
+  const MethodRun r{m, fold, method_weights(c, m, fold, weights)};
   std::vector<std::string> dirs;
-  const std::string weights_file = method_weights(m, fold, weights);
   for (const TestSequence& test : set.sequences) {
-    const fs::path dir = fs::path(c.out) / "runs" / slug(m.name) / fold.name / test.slug;
-    dirs.push_back(dir.string());
-    const bool done = fs::exists(dir / "run.json");
-    log << "  " << m.name << " on " << test.name << ": "
-        << (done      ? "reusing "
-            : dry_run ? "would run into "
-                      : "running into ")
-        << dir.string() << "\n";
-    if (done || dry_run) continue;
-    stages::StereoSequence& sequence = *set.dataset.sequences[test.index].sequence;
-    run_infer_on(infer_options(c, m, weights_file, dir.string()), registry, sequence,
-                 set.dataset.root + " (" + test.name + ")");
+    dirs.push_back(run_one(c, r, set, test, run, context));
   }
   return dirs;
 }
@@ -195,6 +171,15 @@ struct Evaluated {
   std::vector<std::vector<stages::EvaluationResult>> results;  // [method][fold]
 };
 
+void write_method_files(const ProtocolConfig& c, const std::vector<std::string>& folds,
+                        const std::vector<stages::EvaluationResult>& pooled, const Evaluated& e) {
+  for (std::size_t m = 0; m < c.methods.size(); ++m) {
+    stages::write_text_file(
+        (fs::path(c.out) / "eval" / (slug(c.methods[m].name) + ".json")).string(), "JSON",
+        method_json(c.methods[m], folds, pooled[m], e.results[m]));
+  }
+}
+
 // Every output is rendered in memory first, then written, so a failure leaves none half done.
 void write_outputs(const ProtocolConfig& c, const ProtocolRun& run, Evaluated& e,
                    std::ostream& log) {
@@ -213,10 +198,7 @@ void write_outputs(const ProtocolConfig& c, const ProtocolRun& run, Evaluated& e
   }
   const std::string html = stages::render_report_html(page);
   const fs::path out(c.out);
-  for (std::size_t m = 0; m < names.size(); ++m) {
-    stages::write_text_file((out / "eval" / (slug(names[m]) + ".json")).string(), "JSON",
-                            method_json(c.methods[m], folds, tables.pooled[m], e.results[m]));
-  }
+  write_method_files(c, folds, tables.pooled, e);
   const std::string markdown = tables_markdown(tables);
   stages::write_text_file((out / "table.md").string(), "Markdown", markdown);
   stages::write_text_file((out / "table.json").string(), "JSON", tables_json(tables));
@@ -226,17 +208,28 @@ void write_outputs(const ProtocolConfig& c, const ProtocolRun& run, Evaluated& e
       << "report.html\n";
 }
 
-// A stage without data of its own trains on the fold's SCARED subjects.
-void check_training_data(const ProtocolConfig& c) {
-  for (std::size_t i = 0; i < stages_needed(c); ++i) {
-    const stages::TrainConfig& t = c.training.stages[i].train;
-    if (t.data.empty() && t.dataset != "scared" && t.dataset != "auto") {
-      throw std::runtime_error("config '" + c.source + "': key 'training.stages[" +
-                               std::to_string(i) + "].data' is empty but dataset is '" + t.dataset +
-                               "': give its data (--pretrain-data DIR for the pretrain stage), or "
-                               "--init weights without that stage");
-    }
+// The synthetic protocol's Table III layout (synthetic_tables.h) instead of Table I's.
+void write_synthetic_outputs(const ProtocolConfig& c, const Evaluated& e,
+                             const ProtocolTimings& timings, std::ostream& log) {
+  SyntheticTableInput input{&c, {}, e.results, {}, timings.steps()};
+  for (const ProtocolFold& fold : e.folds) input.folds.push_back(fold.name);
+  for (const RunDirs& method : e.runs) {
+    // One run directory for every fold: the weights do not depend on the seed.
+    bool same = true;
+    for (const std::vector<std::string>& fold : method) same = same && fold == method.front();
+    input.same_in_every_fold.push_back(same);
   }
+  const SyntheticTables tables = make_synthetic_tables(input);
+  std::vector<stages::EvaluationResult> pooled;
+  for (const std::vector<stages::EvaluationResult>& method : e.results) {
+    pooled.push_back(pooled_result(method, input.folds));
+  }
+  const fs::path out(c.out);
+  write_method_files(c, input.folds, pooled, e);
+  const std::string markdown = synthetic_markdown(tables);
+  stages::write_text_file((out / "table.md").string(), "Markdown", markdown);
+  stages::write_text_file((out / "table.json").string(), "JSON", synthetic_json(tables));
+  log << "\n" << markdown << "wrote " << (out / "table.md").string() << ", table.json, eval/\n";
 }
 
 void check_method_folders(const ProtocolConfig& c) {
@@ -249,35 +242,62 @@ void check_method_folders(const ProtocolConfig& c) {
   }
 }
 
+// The fold's test set; a dry run of the synthetic protocol plans it before the videos exist.
+TestSet test_set(const ProtocolConfig& c, const ProtocolFold& fold, bool dry_run) {
+  const bool planned = c.protocol == "synthetic" && dry_run && !fs::exists(fold.test_root);
+  return planned ? planned_synthetic_test_set(c) : open_test_set(c, fold);
+}
+
+// The config the runner trains with: the synthetic protocol's data written and set.
+ProtocolConfig prepare_data(const ProtocolConfig& c, bool dry_run, ProtocolTimings& timings,
+                            std::ostream& log) {
+  if (c.protocol != "synthetic") return c;
+  write_synthetic_data(c, dry_run, timings, log);
+  return with_source_videos(c);
+}
+
 }  // namespace
 
-void run_protocol(const ProtocolConfig& c, const ProtocolRun& run,
+void run_protocol(const ProtocolConfig& config, const ProtocolRun& run,
                   pipeline::StageRegistry& registry, std::ostream& log) {
-  validate(c);
-  if (c.out.empty()) throw std::runtime_error("protocol " + c.protocol + ": --out is required");
-  check_method_folders(c);
-  check_training_data(c);
-  for (const std::string& plugin : c.plugins) pipeline::load_plugin(registry, plugin);
+  validate(config);
+  if (config.out.empty()) {
+    throw std::runtime_error("protocol " + config.protocol + ": --out is required");
+  }
+  check_method_folders(config);
   Evaluated e;
-  e.folds = plan_folds(c);
+  e.folds = plan_folds(config);
+  check_training_data(config, e.folds);
+  ProtocolTimings timings(run.dry_run ? "" : (fs::path(config.out) / "timings.json").string());
+  const ProtocolConfig c = prepare_data(config, run.dry_run, timings, log);
+  for (const std::string& plugin : c.plugins) pipeline::load_plugin(registry, plugin);
   e.runs.resize(c.methods.size());
   e.results.resize(c.methods.size());
+  RunContext context{registry, timings, log, {}};
   for (const ProtocolFold& fold : e.folds) {
-    log << "fold " << fold.name << ": " << fold.train_roots.size() << " training subjects, test "
-        << fold.test_root << "\n";
-    TestSet set = open_test_set(c, fold);
-    const WeightsByStage weights = train_fold(c, fold, run.dry_run, log);
+    log << "fold " << fold.name << ": " << fold.train_roots.size() << " training "
+        << (c.protocol == "synthetic" ? "videos" : "subjects") << ", test " << fold.test_root
+        << "\n";
+    TestSet set = test_set(c, fold, run.dry_run);
+    const WeightsByStage weights = train_fold(c, fold, run.dry_run, timings, log);
     if (!run.dry_run) {
       write_ground_truth(set, (fs::path(c.out) / "ground_truth" / fold.name).string(), log);
     }
     for (std::size_t m = 0; m < c.methods.size(); ++m) {
-      e.runs[m].push_back(
-          run_method(c, c.methods[m], fold, set, weights, run.dry_run, registry, log));
-      if (!run.dry_run) e.results[m].push_back(evaluate_runs(c, set, e.runs[m].back()));
+      const ProtocolMethod& method = c.methods[m];
+      e.runs[m].push_back(run_method(c, method, fold, set, weights, run, context));
+      if (run.dry_run) continue;
+      e.results[m].push_back(
+          evaluate_runs(c, set, e.runs[m].back(), method.mode == "bidirectional"));
     }
     e.sets.push_back(std::move(set));
   }
-  if (!run.dry_run) write_outputs(c, run, e, log);
+  if (run.dry_run) return;
+  if (c.protocol == "synthetic") {
+    write_synthetic_outputs(c, e, timings, log);
+  } else {
+    write_outputs(c, run, e, log);
+  }
 }
 
 }  // namespace tistsl::tools

@@ -5,8 +5,8 @@
 # model P), trains on 6 target videos (24 frames, frame 0 labelled), tests on 2 held-out target
 # videos (16 frames, every frame labelled) in IP, FVP and bidirectional mode.
 #
-# usage: tools/pilot_target_domain.sh [WORK_DIR]   (default: out/pilot_target); about 2 h on 2
-# cores. Runs whose weights exist are reused.
+# usage: tools/pilot_target_domain.sh [WORK_DIR]   (default: out/pilot_target); about 2 h on an
+# idle 2-core machine. Runs whose weights exist are reused.
 set -euo pipefail
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -37,18 +37,27 @@ evaluate() {  # evaluate NAME WEIGHTS
   done
 }
 
-train() {  # train NAME STAGE INIT extra-args...
-  local name="$1" stage="$2" from="$3"; shift 3
+train() {  # train NAME STAGE INIT SEED extra-args...
+  local name="$1" stage="$2" from="$3" seed="$4"; shift 4
   [ -f "$work/runs/$name/weights.safetensors" ] || "$bin" train --stage "$stage" --init "$from" \
     --data "$data" --out "$work/runs/$name" --crop 128x160 --iters 8 --clip 4 --batch 1 --steps 40 \
-    --threads 2 --seed 1 "$@"
+    --threads 2 --seed "$seed" "$@"
   evaluate "$name" "$work/runs/$name/weights.safetensors"
 }
 
 evaluate P "$init"
-train R1 i2v "$init" --no-video --momentum 0.99                  # lr 2e-4 (paper)
-train R1s i2v "$init" --no-video --momentum 0.99 --lr 2e-5
-train R2F i2v "$init" --momentum 0.99 --lr 2e-5 --fusion-lr-scale 20 --frame-augment
-train R2G i2v "$init" --momentum 0.9 --lr 2e-5 --fusion-lr-scale 300 --frame-augment
-train R5G v2v "$work/runs/R2G/weights.safetensors" --momentum 0.9 --lr 2e-5 --fusion-lr-scale 300 \
-  --frame-augment
+train R1 i2v "$init" 1 --no-video --momentum 0.99                  # lr 2e-4 (paper)
+train R1s i2v "$init" 1 --no-video --momentum 0.99 --lr 2e-5
+train R1h i2v "$init" 1 --no-video --momentum 0.9
+train R2 i2v "$init" 1 --momentum 0.99                             # the paper's settings
+train R2F i2v "$init" 1 --momentum 0.99 --lr 2e-5 --fusion-lr-scale 20 --frame-augment
+train R2G i2v "$init" 1 --momentum 0.9 --lr 2e-5 --fusion-lr-scale 300 --frame-augment
+train R2H i2v "$init" 1 --momentum 0.9 --fusion-lr-scale 30 --frame-augment  # as the protocol
+train R2Hs2 i2v "$init" 2 --momentum 0.9 --fusion-lr-scale 30 --frame-augment
+train R5G v2v "$work/runs/R2G/weights.safetensors" 1 --momentum 0.9 --lr 2e-5 \
+  --fusion-lr-scale 300 --frame-augment
+for t in 900 901; do
+  "$bin" infer "$work/test/t$t" --out "$work/out/SGBM/t$t/ip" --matcher sgbm --no-vis --no-video
+  "$bin" eval --pred "$work/out/SGBM/t$t/ip/disparity" --gt "$work/test/t$t/disparity" \
+    --flow "$work/test/t$t/flow" --json "$work/out/SGBM/t$t/ip/m.json"
+done

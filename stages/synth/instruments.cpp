@@ -41,7 +41,8 @@ Instruments::Instruments(const SynthOptions& options, double focal, uint64_t see
 std::vector<InstrumentPose> Instruments::at(double t) const {
   std::vector<InstrumentPose> poses;
   for (const Shaft& s : shafts_) {
-    const double angle = s.entry_angle[0] + s.entry_angle[1] * std::sin(s.omega[0] * t + s.phase[0]);
+    const double angle =
+        s.entry_angle[0] + s.entry_angle[1] * std::sin(s.omega[0] * t + s.phase[0]);
     const cv::Vec3d axis =
         cv::normalize(cv::Vec3d(std::cos(angle), std::sin(angle), -kTowardCamera));
     const cv::Vec3d across = cv::normalize(cv::Vec3d(-std::sin(angle), std::cos(angle), 0.0));
@@ -105,7 +106,7 @@ cv::Vec3d Instruments::moved(const InstrumentHit& hit, const InstrumentPose& lat
 // Smooth profiles throughout (no steps), so that one ray per pixel renders without aliasing and
 // warps of the image by the exact disparity and flow reproduce it.
 cv::Vec3d Instruments::albedo(const cv::Vec3d& local) const {
-  const double along = local[0];  // mm from the tip
+  const double along = local[0];                         // mm from the tip
   const double around = std::atan2(local[2], local[1]);  // radians about the axis
   // Jaws: brushed metal with fine grooves, blending into the dark shaft over 1 mm.
   const double groove = 0.5 + 0.5 * std::cos(2.0 * kPi * along / 1.6);

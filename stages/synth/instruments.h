@@ -9,8 +9,8 @@
 // Immutable after construction: thread-safe.
 #pragma once
 
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "stages/synth/procedural_noise.h"

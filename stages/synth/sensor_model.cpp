@@ -63,9 +63,9 @@ cv::Mat SensorModel::expose(const cv::Mat& radiance, int frame, int view) const 
           if (options_.vignetting > 0.0) v *= shade;
           v *= g[c];
           if (noisy) {
-            const double sigma = std::sqrt(options_.noise_sigma * options_.noise_sigma +
-                                           options_.shot_noise * options_.shot_noise *
-                                               std::max(v, 0.0));
+            const double sigma =
+                std::sqrt(options_.noise_sigma * options_.noise_sigma +
+                          options_.shot_noise * options_.shot_noise * std::max(v, 0.0));
             const auto key =
                 hash_key(3, static_cast<uint64_t>(frame) * 2 + static_cast<uint64_t>(view),
                          static_cast<uint64_t>(y) * 65536 + static_cast<uint64_t>(x),

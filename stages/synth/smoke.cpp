@@ -19,8 +19,8 @@ Smoke::Smoke(const SynthOptions& options, uint64_t seed)
   drift_b_ = {0.6 * speed * std::cos(b), 0.6 * speed * std::sin(b)};
 }
 
-double Smoke::opacity(const cv::Matx33d& rotation, const cv::Vec3d& centre,
-                      const cv::Vec3d& origin, const cv::Vec3d& direction, double t) const {
+double Smoke::opacity(const cv::Matx33d& rotation, const cv::Vec3d& centre, const cv::Vec3d& origin,
+                      const cv::Vec3d& direction, double t) const {
   if (!active() || direction[2] <= 0.0) return 0.0;
   const double s = (depth_mm_ - origin[2]) / direction[2];
   const cv::Vec3d world = rotation * (origin + s * direction) + centre;

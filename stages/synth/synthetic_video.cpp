@@ -172,8 +172,8 @@ struct SyntheticVideo::Scene {
     double shine_other;  // specular light of the same point in the other view
     bool on_tool;
     std::optional<InstrumentHit> tool;
-    cv::Vec2d material;   // tissue point when !on_tool
-    cv::Vec3d camera;     // the point in left camera coordinates
+    cv::Vec2d material;  // tissue point when !on_tool
+    cv::Vec3d camera;    // the point in left camera coordinates
   };
 
   Sample trace(const FrameSetup& s, const View& view, const View& other, int x, int y,
@@ -195,8 +195,8 @@ struct SyntheticVideo::Scene {
           specular(tool.point, tool.normal, light, view.eye_camera, kMetalShininess, strength);
       sample.shine_other =
           specular(tool.point, tool.normal, light, other.eye_camera, kMetalShininess, strength);
-      sample.colour = tinted(instruments.albedo(tool.local),
-                             diffuse(tool.point, tool.normal, light), shine);
+      sample.colour =
+          tinted(instruments.albedo(tool.local), diffuse(tool.point, tool.normal, light), shine);
       sample.shine_other = std::max(sample.shine_other, shine);
       sample.camera = tool.point;
     } else {
@@ -205,12 +205,13 @@ struct SyntheticVideo::Scene {
           specular(point, wet, view.light, view.eye, kShininess, highlight_strength);
       sample.shine_other =
           specular(point, wet, other.light, other.eye, kShininess, highlight_strength);
-      sample.colour = tinted(texture.albedo(hit.material), diffuse(point, normal, view.light), shine);
+      sample.colour =
+          tinted(texture.albedo(hit.material), diffuse(point, normal, view.light), shine);
       sample.shine_other = std::max(sample.shine_other, shine);
     }
     if (smoke.active()) {
-      const double alpha = smoke.opacity(s.pose.rotation, s.pose.centre, view.eye_camera,
-                                         ray_camera, s.time);
+      const double alpha =
+          smoke.opacity(s.pose.rotation, s.pose.centre, view.eye_camera, ray_camera, s.time);
       const cv::Vec3d haze = tinted(cv::Vec3d(0.75, 0.75, 0.75), 1.0, 0.0);
       sample.colour = (1.0 - alpha) * sample.colour + alpha * haze;
     }
@@ -236,9 +237,8 @@ struct SyntheticVideo::Scene {
     if (!s.has_next) return;
     // The same point one frame later, seen by the left camera of that frame.
     const cv::Vec3d later =
-        sample.on_tool
-            ? Instruments::moved(*sample.tool, s.tools_later[sample.tool->index])
-            : s.next.rotation.t() * (s.later.position(sample.material) - s.next.centre);
+        sample.on_tool ? Instruments::moved(*sample.tool, s.tools_later[sample.tool->index])
+                       : s.next.rotation.t() * (s.later.position(sample.material) - s.next.centre);
     frame.flow.at<cv::Vec2f>(y, x) =
         cv::Vec2f(static_cast<float>(focal * later[0] / later[2] + cx - x),
                   static_cast<float>(focal * later[1] / later[2] + cy - y));

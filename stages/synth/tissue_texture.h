@@ -1,7 +1,7 @@
 // The procedural colour of the synthetic tissue, a function of material coordinates (mm): organ
-// tones of the palette family (SynthOptions::palette) varying slowly, fine multi-octave detail, a network of dark vessels, and patches of
-// low texture (smooth colour only, no detail, no vessels) where stereo and flow are ambiguous,
-// covering about low_texture_fraction of what the camera sees.
+// tones of the palette family (SynthOptions::palette) varying slowly, fine multi-octave detail, a
+// network of dark vessels, and patches of low texture (smooth colour only, no detail, no vessels)
+// where stereo and flow are ambiguous, covering about low_texture_fraction of what the camera sees.
 //
 // The finest detail is sized from the pixel footprint at the farthest depth (about 3 px per
 // lattice cell there), so that one ray per pixel renders it without aliasing.

@@ -23,8 +23,8 @@ struct SynthFlag {
 };
 
 template <typename T>
-void bind_flag(CLI::App* command, std::vector<SynthFlag>& flags, SynthOptions& s, T SynthOptions::*member,
-          const std::string& name, const std::string& help) {
+void bind_flag(CLI::App* command, std::vector<SynthFlag>& flags, SynthOptions& s,
+               T SynthOptions::*member, const std::string& name, const std::string& help) {
   CLI::Option* option = command->add_option(name, s.*member, help)->capture_default_str();
   flags.push_back({option, [member](SynthOptions& to, const SynthOptions& from) {
                      to.*member = from.*member;
@@ -36,69 +36,71 @@ void add_scene_flags(CLI::App* command, std::vector<SynthFlag>& f, SynthOptions&
   bind_flag(command, f, s, &SynthOptions::height, "--height", "image height, px");
   bind_flag(command, f, s, &SynthOptions::frames, "--frames", "number of frames");
   bind_flag(command, f, s, &SynthOptions::seed, "--seed", "scene, texture and motion seed");
-  bind_flag(command, f, s, &SynthOptions::baseline_mm, "--baseline", "stereo baseline, mm (baseline_mm)");
+  bind_flag(command, f, s, &SynthOptions::baseline_mm, "--baseline",
+            "stereo baseline, mm (baseline_mm)");
   bind_flag(command, f, s, &SynthOptions::focal_px, "--focal",
-       "focal length, px; 0 = from --fov (focal_px)");
-  bind_flag(command, f, s, &SynthOptions::fov_deg, "--fov", "horizontal field of view, degrees (fov_deg)");
+            "focal length, px; 0 = from --fov (focal_px)");
+  bind_flag(command, f, s, &SynthOptions::fov_deg, "--fov",
+            "horizontal field of view, degrees (fov_deg)");
   bind_flag(command, f, s, &SynthOptions::min_depth_mm, "--min-depth",
-       "nearest surface depth, mm (min_depth_mm)");
+            "nearest surface depth, mm (min_depth_mm)");
   bind_flag(command, f, s, &SynthOptions::max_depth_mm, "--max-depth",
-       "farthest surface depth, mm (max_depth_mm)");
+            "farthest surface depth, mm (max_depth_mm)");
   bind_flag(command, f, s, &SynthOptions::camera_speed_mm, "--motion",
-       "peak camera speed, mm per frame (camera_speed_mm)");
+            "peak camera speed, mm per frame (camera_speed_mm)");
   bind_flag(command, f, s, &SynthOptions::camera_rotation_deg, "--rotation",
-       "peak camera rotation speed, degrees per frame (camera_rotation_deg)");
+            "peak camera rotation speed, degrees per frame (camera_rotation_deg)");
   bind_flag(command, f, s, &SynthOptions::deformation_mm, "--deformation",
-       "tissue breathing and sliding amplitude, mm (deformation_mm)");
+            "tissue breathing and sliding amplitude, mm (deformation_mm)");
   bind_flag(command, f, s, &SynthOptions::deformation_period, "--deformation-period",
-       "breathing period, frames (deformation_period)");
+            "breathing period, frames (deformation_period)");
   bind_flag(command, f, s, &SynthOptions::highlight_strength, "--highlights",
-       "specular highlight strength, 0 = none (highlight_strength)");
+            "specular highlight strength, 0 = none (highlight_strength)");
   bind_flag(command, f, s, &SynthOptions::low_texture_fraction, "--low-texture",
-       "share of the surface with flat texture, 0..1 (low_texture_fraction)");
+            "share of the surface with flat texture, 0..1 (low_texture_fraction)");
 }
 
 void add_realism_flags(CLI::App* command, std::vector<SynthFlag>& f, SynthOptions& s) {
   bind_flag(command, f, s, &SynthOptions::palette, "--palette", "tissue colours: pink|liver|pale");
   bind_flag(command, f, s, &SynthOptions::lighting, "--lighting",
-       "light colour and ambient: white|warm|cool");
+            "light colour and ambient: white|warm|cool");
   bind_flag(command, f, s, &SynthOptions::light_motion_mm, "--light-motion",
-       "drift of the light around the rig, mm: highlights slide (light_motion_mm)");
+            "drift of the light around the rig, mm: highlights slide (light_motion_mm)");
   bind_flag(command, f, s, &SynthOptions::vignetting, "--vignetting",
-       "brightness lost in the image corners, 0..0.9");
+            "brightness lost in the image corners, 0..0.9");
   bind_flag(command, f, s, &SynthOptions::noise_sigma, "--noise",
-       "sensor read noise, grey levels std, per view and frame (noise_sigma)");
+            "sensor read noise, grey levels std, per view and frame (noise_sigma)");
   bind_flag(command, f, s, &SynthOptions::shot_noise, "--shot-noise",
-       "signal-dependent noise, std = value * sqrt(grey level)");
+            "signal-dependent noise, std = value * sqrt(grey level)");
   bind_flag(command, f, s, &SynthOptions::exposure_flicker, "--exposure-flicker",
-       "std of the frame's log exposure gain, both views");
+            "std of the frame's log exposure gain, both views");
   bind_flag(command, f, s, &SynthOptions::white_balance_flicker, "--white-balance-flicker",
-       "std of each view's per-channel log gain per frame");
+            "std of each view's per-channel log gain per frame");
   bind_flag(command, f, s, &SynthOptions::instruments, "--instruments",
-       "rigid instrument shafts in front of the tissue, 0..4");
+            "rigid instrument shafts in front of the tissue, 0..4");
   bind_flag(command, f, s, &SynthOptions::instrument_radius_mm, "--instrument-radius",
-       "instrument shaft radius, mm");
+            "instrument shaft radius, mm");
   bind_flag(command, f, s, &SynthOptions::smoke_density, "--smoke",
-       "peak opacity of the drifting smoke, 0..1 (smoke_density)");
+            "peak opacity of the drifting smoke, 0..1 (smoke_density)");
   bind_flag(command, f, s, &SynthOptions::motion_blur, "--motion-blur",
-       "shutter time as a fraction of the frame interval, 0 = none");
+            "shutter time as a fraction of the frame interval, 0 = none");
   bind_flag(command, f, s, &SynthOptions::blur_samples, "--blur-samples",
-       "sub-frame renders averaged for motion blur, 2..16");
+            "sub-frame renders averaged for motion blur, 2..16");
   bind_flag(command, f, s, &SynthOptions::label_every, "--label-every",
-       "write disparity for every Nth frame only (frames 0, N, 2N, ...)");
+            "write disparity for every Nth frame only (frames 0, N, 2N, ...)");
 }
 
 }  // namespace
 
 void run_synth(const SynthCommandOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  stages::write_synthetic_video(options.out, options.synth, options.force,
-                                options.compact);
+  stages::write_synthetic_video(options.out, options.synth, options.force, options.compact);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const stages::SynthOptions& s = options.synth;
   std::cout << "synthetic video of " << s.frames << " frames " << s.width << "x" << s.height
-            << " (seed " << s.seed << (options.domain.empty() ? "" : ", " + options.domain + " domain")
+            << " (seed " << s.seed
+            << (options.domain.empty() ? "" : ", " + options.domain + " domain")
             << ", f = " << stages::synth_focal_px(s) << " px, baseline = " << s.baseline_mm
             << " mm) written to " << options.out << " in " << seconds << " s\n";
 }

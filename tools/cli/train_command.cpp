@@ -160,7 +160,8 @@ void add_train_command(CLI::App& app) {
   command->add_option("--iters", c.iters, "GRU iterations in training")->capture_default_str();
   command->add_option("--lr", c.lr, "one-cycle peak learning rate")->capture_default_str();
   command->add_option("--momentum", c.momentum, "teacher EMA momentum")->capture_default_str();
-  command->add_option("--weight-decay", c.weight_decay, "AdamW weight decay")->capture_default_str();
+  command->add_option("--weight-decay", c.weight_decay, "AdamW weight decay")
+      ->capture_default_str();
   command
       ->add_option("--fusion-lr-scale", c.fusion_lr_scale,
                    "learning rate of the temporal fusion, times --lr (it starts at identity)")

@@ -31,8 +31,6 @@ SynthOptions small_options() {
 
 double max_difference(const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_INF); }
 
-
-
 // Every photometric option at a strong setting: the geometry must not notice.
 SynthOptions photometric(SynthOptions options) {
   options.palette = "pale";

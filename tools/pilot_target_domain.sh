@@ -37,10 +37,10 @@ evaluate() {  # evaluate NAME WEIGHTS
   done
 }
 
-train() {  # train NAME STAGE INIT SEED extra-args...
+train() {  # [STEPS=N] train NAME STAGE INIT SEED extra-args...   (40 steps unless STEPS)
   local name="$1" stage="$2" from="$3" seed="$4"; shift 4
   [ -f "$work/runs/$name/weights.safetensors" ] || "$bin" train --stage "$stage" --init "$from" \
-    --data "$data" --out "$work/runs/$name" --crop 128x160 --iters 8 --clip 4 --batch 1 --steps 40 \
+    --data "$data" --out "$work/runs/$name" --crop 128x160 --iters 8 --clip 4 --batch 1 --steps "${STEPS:-40}" \
     --threads 2 --seed "$seed" "$@"
   evaluate "$name" "$work/runs/$name/weights.safetensors"
 }
@@ -54,6 +54,7 @@ train R2F i2v "$init" 1 --momentum 0.99 --lr 2e-5 --fusion-lr-scale 20 --frame-a
 train R2G i2v "$init" 1 --momentum 0.9 --lr 2e-5 --fusion-lr-scale 300 --frame-augment
 train R2H i2v "$init" 1 --momentum 0.9 --fusion-lr-scale 30 --frame-augment  # as the protocol
 train R2Hs2 i2v "$init" 2 --momentum 0.9 --fusion-lr-scale 30 --frame-augment
+STEPS=100 train R2H100 i2v "$init" 1 --momentum 0.9 --fusion-lr-scale 30 --frame-augment
 train R5G v2v "$work/runs/R2G/weights.safetensors" 1 --momentum 0.9 --lr 2e-5 \
   --fusion-lr-scale 300 --frame-augment
 for t in 900 901; do

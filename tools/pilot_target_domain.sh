@@ -40,8 +40,8 @@ evaluate() {  # evaluate NAME WEIGHTS
 train() {  # [STEPS=N] train NAME STAGE INIT SEED extra-args...   (40 steps unless STEPS)
   local name="$1" stage="$2" from="$3" seed="$4"; shift 4
   [ -f "$work/runs/$name/weights.safetensors" ] || "$bin" train --stage "$stage" --init "$from" \
-    --data "$data" --out "$work/runs/$name" --crop 128x160 --iters 8 --clip 4 --batch 1 --steps "${STEPS:-40}" \
-    --threads 2 --seed "$seed" "$@"
+    --data "$data" --out "$work/runs/$name" --crop 128x160 --iters 8 --clip 4 --batch 1 \
+    --steps "${STEPS:-40}" --threads 2 --seed "$seed" "$@"
   evaluate "$name" "$work/runs/$name/weights.safetensors"
 }
 

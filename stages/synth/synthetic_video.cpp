@@ -169,14 +169,16 @@ struct SyntheticVideo::Scene {
   // What one ray sees: the tissue, or an instrument in front of it.
   struct Sample {
     cv::Vec3d colour;
-    double shine_other;  // specular light of the same point in the other view
+    double shine = 0.0;  // specular light, the larger of this view's and `other`'s (trace)
     bool on_tool;
     std::optional<InstrumentHit> tool;
     cv::Vec2d material;  // tissue point when !on_tool
     cv::Vec3d camera;    // the point in left camera coordinates
   };
 
-  Sample trace(const FrameSetup& s, const View& view, const View& other, int x, int y,
+  // `other`: the view whose specular light of the same point also counts for the highlight mask;
+  // nullptr when no mask is wanted (the right view, colour-only passes), which skips that term.
+  Sample trace(const FrameSetup& s, const View& view, const View* other, int x, int y,
                double& guess) const {
     const cv::Vec3d ray_camera = camera_ray(x, y);
     const SurfaceShape::Hit hit = s.now.intersect(view.eye, view.rotation * ray_camera, guess);
@@ -193,21 +195,25 @@ struct SyntheticVideo::Scene {
       const double strength = 0.6 * std::max(highlight_strength, 0.0);
       const double shine =
           specular(tool.point, tool.normal, light, view.eye_camera, kMetalShininess, strength);
-      sample.shine_other =
-          specular(tool.point, tool.normal, light, other.eye_camera, kMetalShininess, strength);
       sample.colour =
           tinted(instruments.albedo(tool.local), diffuse(tool.point, tool.normal, light), shine);
-      sample.shine_other = std::max(sample.shine_other, shine);
+      sample.shine = shine;
+      if (other) {
+        sample.shine = std::max(shine, specular(tool.point, tool.normal, light, other->eye_camera,
+                                                kMetalShininess, strength));
+      }
       sample.camera = tool.point;
     } else {
       const cv::Vec3d wet = wet_normal(hit.material, normal);
       const double shine =
           specular(point, wet, view.light, view.eye, kShininess, highlight_strength);
-      sample.shine_other =
-          specular(point, wet, other.light, other.eye, kShininess, highlight_strength);
       sample.colour =
           tinted(texture.albedo(hit.material), diffuse(point, normal, view.light), shine);
-      sample.shine_other = std::max(sample.shine_other, shine);
+      sample.shine = shine;
+      if (other) {
+        sample.shine = std::max(
+            shine, specular(point, wet, other->light, other->eye, kShininess, highlight_strength));
+      }
     }
     if (smoke.active()) {
       const double alpha =
@@ -222,10 +228,10 @@ struct SyntheticVideo::Scene {
   // carries the ray parameter from pixel to pixel along a row, so the solver starts close.
   void render_left(const FrameSetup& s, int x, int y, double& guess, SynthFrame& frame,
                    cv::Mat& radiance) const {
-    const Sample sample = trace(s, s.left, s.right, x, y, guess);
+    const Sample sample = trace(s, s.left, s.truth ? &s.right : nullptr, x, y, guess);
     radiance.at<cv::Vec3d>(y, x) = sample.colour;
     if (!s.truth) return;
-    frame.highlight.at<uchar>(y, x) = sample.shine_other > kHighlightLevel ? 255 : 0;
+    frame.highlight.at<uchar>(y, x) = sample.shine > kHighlightLevel ? 255 : 0;
     frame.instrument.at<uchar>(y, x) = sample.on_tool ? 255 : 0;
     frame.low_texture.at<uchar>(y, x) =
         !sample.on_tool && texture.flatness(sample.material) > 0.5 ? 255 : 0;
@@ -246,7 +252,7 @@ struct SyntheticVideo::Scene {
 
   void render_right(const FrameSetup& s, int x, int y, double& guess, SynthFrame& frame,
                     cv::Mat& radiance) const {
-    const Sample sample = trace(s, s.right, s.left, x, y, guess);
+    const Sample sample = trace(s, s.right, nullptr, x, y, guess);
     radiance.at<cv::Vec3d>(y, x) = sample.colour;
     if (s.truth) frame.right_instrument.at<uchar>(y, x) = sample.on_tool ? 255 : 0;
   }

@@ -245,6 +245,15 @@ TrainingClip augment_clip(const std::vector<StereoFrame>& frames, TrainingRng& r
     apply_photometric(left, right, photometric[std::min(t, photometric.size() - 1)]);
     clip.student_left.push_back(crop_image(left, spatial, options));
     clip.student_right.push_back(crop_image(right, spatial, options, spatial.right_dy));
+    cv::Mat disparity, valid;
+    if (frame.disparity.empty()) {
+      disparity = cv::Mat::zeros(clip.student_left.back().size(), CV_32FC1);
+      valid = disparity.clone();
+    } else {
+      crop_disparity(frame.disparity, spatial, options, disparity, valid);
+    }
+    clip.disparity.push_back(disparity);
+    clip.valid.push_back(valid);
   }
   return clip;
 }

@@ -100,12 +100,16 @@ struct TrainingPair {
 };
 
 // The frames of a clip as the teacher sees them (the clean crop) and as the student sees them
-// (the same crop after the photometric augmentation), in time order.
+// (the same crop after the photometric augmentation), in time order, with the ground truth of
+// the same crop where a frame has one (disparity and valid as in TrainingPair; all zero where it
+// has none).
 struct TrainingClip {
   std::vector<cv::Mat> teacher_left;
   std::vector<cv::Mat> teacher_right;
   std::vector<cv::Mat> student_left;
   std::vector<cv::Mat> student_right;
+  std::vector<cv::Mat> disparity;
+  std::vector<cv::Mat> valid;
 };
 
 // IGEV's augmentation of one labelled frame: photometric, then spatial. Throws

@@ -22,6 +22,8 @@ void validate_ablations(const TrainConfig& c, TrainingStage stage) {
   } else if (stage == TrainingStage::kI2V) {
     require(!c.no_stcfm, "--no-stcfm applies to --stage v2v (I2V has no ST-CFM)");
     require(!(c.no_video && c.no_fvp), "--no-fvp changes the clip term that --no-video removes");
+    require(!(c.no_video && c.keyframe_clips),
+            "--keyframe-clips trains on video, which --no-video leaves out");
   } else {
     require(!c.no_video, "--no-video applies to --stage i2v (V2V trains on video only)");
   }
@@ -89,6 +91,8 @@ void validate(const TrainConfig& c) {
           "--clips-in-flight must be >= 1, got " + std::to_string(c.clips_in_flight));
   require(c.stop_after >= 0 && c.stop_after <= c.steps,
           "--stop-after must be in [0, --steps], got " + std::to_string(c.stop_after));
+  require(!c.keyframe_clips || c.clip >= 2,
+          "--keyframe-clips needs --clip >= 2 frames, got " + std::to_string(c.clip));
   validate_ablations(c, stage);
   validate_data_parallel(c);
 }
@@ -143,6 +147,7 @@ std::string training_identity_json(const TrainConfig& c) {
   // Only when set, so that float32 single-process checkpoints keep their identity.
   if (c.fusion_lr_scale != 1.0) identity["fusion_lr_scale"] = c.fusion_lr_scale;
   if (c.frame_augment) identity["frame_augment"] = true;
+  if (c.keyframe_clips) identity["keyframe_clips"] = true;
   if (c.float64) identity["float64"] = true;
   if (c.world_size > 1) identity["world_size"] = c.world_size;
   return identity.dump();

@@ -43,6 +43,11 @@ struct TrainConfig {
   bool no_stcfm = false;           // V2V with W = 1 (row 4)
   bool augment = true;             // IGEV's augmentation; false: a plain random crop only
   bool frame_augment = false;      // clips: a photometric draw per student frame (augmentation.h)
+  // Not in the paper: each step also runs the student's clip mode on `batch` clips that end at a
+  // labelled frame (training_data.h KeyframeClip) against their ground truth. In the paper's
+  // recipe the fusion only ever learns from pseudo labels of the image mode, which carry no
+  // reason to use the neighbour's state; this term gives it the exact labels of the keyframes.
+  bool keyframe_clips = false;
   uint64_t seed = 0;               // data order, augmentation and random initialisation
   int threads = 0;                 // LibTorch intra-op threads; 0 = every core
   std::string device = "cpu";      // cpu | cuda | cuda:N

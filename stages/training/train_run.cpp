@@ -84,6 +84,11 @@ void check_data(const Dataset& dataset, const TrainingSampler& sampler, const Tr
   }
   const bool needs_clips =
       o.stage == TrainingStage::kV2V || (o.stage == TrainingStage::kI2V && !o.no_video);
+  if (o.keyframe_clips && sampler.keyframe_clip_count() == 0) {
+    throw std::runtime_error("training data '" + dataset.root + "': no labelled frame lies in a " +
+                             "sequence of " + std::to_string(config.clip) +
+                             " frames, which --keyframe-clips needs");
+  }
   if (needs_clips && sampler.clip_count() == 0) {
     throw std::runtime_error("training data '" + dataset.root + "': no sequence has " +
                              std::to_string(config.clip) + " frames for --clip " +
@@ -120,6 +125,7 @@ void print_progress(std::ostream& out, const StepRecord& r, int64_t last, double
                 static_cast<long long>(r.step), static_cast<long long>(last), r.loss, r.image_loss,
                 r.video_loss, r.lr, r.pairs_per_second);
   out << line;
+  if (r.keyframe_loss) out << "  keyframe " << *r.keyframe_loss;
   if (r.confidence) out << "  W " << *r.confidence;
   if (r.epe) out << "  epe " << *r.epe;
   out << "  ETA " << duration_text(eta) << std::endl;
@@ -131,6 +137,7 @@ StepRecord record_of(const StepResult& result, int64_t step, double seconds) {
   r.loss = result.loss;
   r.image_loss = result.image_loss;
   r.video_loss = result.video_loss;
+  if (result.has_keyframe_loss) r.keyframe_loss = result.keyframe_loss;
   r.lr = result.lr;
   r.confidence = result.confidence;
   r.epe = result.epe;
@@ -151,9 +158,11 @@ void export_run(const RunFiles& files, Trainer& trainer, const TrainConfig& conf
 }
 
 TrainingBatch in_float64(TrainingBatch batch) {
-  for (torch::Tensor* t : {&batch.pairs.left, &batch.pairs.right, &batch.pairs.disparity,
-                           &batch.pairs.valid, &batch.clips.teacher_left, &batch.clips.teacher_right,
-                           &batch.clips.student_left, &batch.clips.student_right}) {
+  for (torch::Tensor* t :
+       {&batch.pairs.left, &batch.pairs.right, &batch.pairs.disparity, &batch.pairs.valid,
+        &batch.clips.teacher_left, &batch.clips.teacher_right, &batch.clips.student_left,
+        &batch.clips.student_right, &batch.keyframes.student_left, &batch.keyframes.student_right,
+        &batch.keyframes.disparity, &batch.keyframes.valid}) {
     if (t->defined()) *t = t->to(torch::kDouble);
   }
   return batch;
@@ -169,8 +178,9 @@ struct Run {
   Dataset dataset;
   TrainingSampler sampler;
   AugmentOptions augment;
-  std::size_t pairs_per_batch = 0;         // labelled pairs drawn per step
-  std::size_t clips_per_batch = 0;         // clips drawn per step
+  std::size_t pairs_per_batch = 0;                   // labelled pairs drawn per step
+  std::size_t clips_per_batch = 0;                   // clips drawn per step
+  std::size_t keyframe_clips_per_batch = 0;          // keyframe clips drawn per step
   std::unique_ptr<DataParallel> parallel = nullptr;  // with --world-size > 1
 };
 
@@ -197,6 +207,7 @@ std::unique_ptr<Run> open_run(const TrainConfig& config) {
   const auto batch = static_cast<std::size_t>(config.batch);
   run->pairs_per_batch = stage == TrainingStage::kV2V ? 0 : batch;
   run->clips_per_batch = stage == TrainingStage::kPretrain || config.no_video ? 0 : batch;
+  run->keyframe_clips_per_batch = config.keyframe_clips ? batch : 0;
   if (config.world_size > 1) {
     run->parallel = std::make_unique<DataParallel>(
         DataParallelOptions{config.world_size, config.rank, config.dist_store, config.dist_timeout},
@@ -225,7 +236,10 @@ class RunSteps final : public TrainingSteps {
                               batch_shard(run_.pairs_per_batch, run_.config.rank), run_.augment),
                    draw_clips(run_.dataset, run_.sampler, run_.rng,
                               batch_shard(run_.clips_per_batch, run_.config.rank), run_.augment),
-                   run_.device);
+                   run_.device,
+                   draw_keyframe_clips(run_.dataset, run_.sampler, run_.rng,
+                                       batch_shard(run_.keyframe_clips_per_batch, run_.config.rank),
+                                       run_.augment));
     if (run_.config.float64) drawn.batch = in_float64(std::move(drawn.batch));
     drawn.rng_state = run_.rng.state();
     return drawn;

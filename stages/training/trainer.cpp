@@ -25,16 +25,38 @@ torch::Tensor stack_maps(const std::vector<cv::Mat>& maps, torch::Device device)
   return torch::cat(tensors, 0).to(device);  // [B,1,H,W]
 }
 
-// views[b][t] -> [T,B,3,H,W]
+// views[b][t] -> [T,B,3,H,W] (images) or [T,B,1,H,W] (maps)
 torch::Tensor stack_clip(const std::vector<const std::vector<cv::Mat>*>& views,
-                         torch::Device device) {
+                         torch::Device device, bool maps = false) {
   std::vector<torch::Tensor> frames;
   for (std::size_t t = 0; t < views.front()->size(); ++t) {
     std::vector<cv::Mat> batch;
     for (const auto* clip : views) batch.push_back(clip->at(t));
-    frames.push_back(stack_images(batch, device));
+    frames.push_back(maps ? stack_maps(batch, device) : stack_images(batch, device));
   }
   return torch::stack(frames, 0);
+}
+
+ClipBatch stack_clips(const std::vector<TrainingClip>& clips, torch::Device device) {
+  std::vector<const std::vector<cv::Mat>*> tl, tr, sl, sr, gt, valid;
+  for (const TrainingClip& clip : clips) {
+    tl.push_back(&clip.teacher_left);
+    tr.push_back(&clip.teacher_right);
+    sl.push_back(&clip.student_left);
+    sr.push_back(&clip.student_right);
+    gt.push_back(&clip.disparity);
+    valid.push_back(&clip.valid);
+  }
+  ClipBatch batch;
+  batch.teacher_left = stack_clip(tl, device);
+  batch.teacher_right = stack_clip(tr, device);
+  batch.student_left = stack_clip(sl, device);
+  batch.student_right = stack_clip(sr, device);
+  if (!clips.front().disparity.empty()) {
+    batch.disparity = stack_clip(gt, device, true);
+    batch.valid = stack_clip(valid, device, true);
+  }
+  return batch;
 }
 
 // Group 0: every parameter but the fusion's; group 1: the fusion's (fusion_lr_scale). The
@@ -94,12 +116,14 @@ TrainerOptions trainer_options(const TrainConfig& config, torch::Device device) 
   options.no_video = config.no_video;
   options.no_fvp = config.no_fvp;
   options.no_stcfm = config.no_stcfm;
+  options.keyframe_clips = config.keyframe_clips;
   options.device = device;
   return options;
 }
 
 TrainingBatch make_batch(const std::vector<TrainingPair>& pairs,
-                         const std::vector<TrainingClip>& clips, torch::Device device) {
+                         const std::vector<TrainingClip>& clips, torch::Device device,
+                         const std::vector<TrainingClip>& keyframe_clips) {
   TrainingBatch batch;
   if (!pairs.empty()) {
     std::vector<cv::Mat> left, right, disparity, valid;
@@ -112,17 +136,8 @@ TrainingBatch make_batch(const std::vector<TrainingPair>& pairs,
     batch.pairs = {stack_images(left, device), stack_images(right, device),
                    stack_maps(disparity, device), stack_maps(valid, device)};
   }
-  if (!clips.empty()) {
-    std::vector<const std::vector<cv::Mat>*> tl, tr, sl, sr;
-    for (const TrainingClip& clip : clips) {
-      tl.push_back(&clip.teacher_left);
-      tr.push_back(&clip.teacher_right);
-      sl.push_back(&clip.student_left);
-      sr.push_back(&clip.student_right);
-    }
-    batch.clips = {stack_clip(tl, device), stack_clip(tr, device), stack_clip(sl, device),
-                   stack_clip(sr, device)};
-  }
+  if (!clips.empty()) batch.clips = stack_clips(clips, device);
+  if (!keyframe_clips.empty()) batch.keyframes = stack_clips(keyframe_clips, device);
   return batch;
 }
 
@@ -208,7 +223,7 @@ LossTerms Trainer::student_loss(const TrainingBatch& batch, const TeacherTargets
 LossTerms Trainer::compute_loss(const TrainingBatch& batch, const TeacherTargets& targets,
                                 bool backward) {
   const torch::Tensor zero = torch::zeros({}, torch::TensorOptions().device(options_.device));
-  LossTerms terms{zero, zero, zero, std::nullopt};
+  LossTerms terms{zero, zero, zero, zero, std::nullopt};
   if (uses_pairs()) {
     const PairBatch& pairs = batch.pairs;
     const model::Prediction prediction =
@@ -229,7 +244,17 @@ LossTerms Trainer::compute_loss(const TrainingBatch& batch, const TeacherTargets
         clip_distillation_loss(predictions, targets.disparity, targets.weight, loss_options_);
     if (backward) terms.video.backward();
   }
-  terms.total = backward ? terms.image.detach() + terms.video.detach() : terms.image + terms.video;
+  const ClipBatch& keyframes = batch.keyframes;
+  if (keyframes.student_left.defined()) {
+    const std::vector<model::Prediction> predictions =
+        student_->forward_clip(keyframes.student_left, keyframes.student_right, student_clip_mode(),
+                               options_.iters, model::Outputs::kTraining);
+    terms.keyframe =
+        clip_ground_truth_loss(predictions, keyframes.disparity, keyframes.valid, loss_options_);
+    if (backward) terms.keyframe.backward();
+  }
+  terms.total = backward ? terms.image.detach() + terms.video.detach() + terms.keyframe.detach()
+                         : terms.image + terms.video + terms.keyframe;
   return terms;
 }
 
@@ -253,11 +278,16 @@ StepResult Trainer::student_update(const TrainingBatch& batch, const TeacherTarg
   result.loss = terms.total.item<double>();
   result.image_loss = terms.image.item<double>();
   result.video_loss = terms.video.item<double>();
+  result.keyframe_loss = terms.keyframe.item<double>();
+  result.has_keyframe_loss = batch.keyframes.student_left.defined();
   result.epe = terms.epe;
   result.confidence = targets.mean_confidence;
   const int64_t b = uses_pairs() ? batch.pairs.left.size(0) : batch.clips.student_left.size(1);
   const int64_t t = uses_clips() ? batch.clips.student_left.size(0) : 0;
   result.pairs = pairs_per_step(b, t);
+  if (batch.keyframes.student_left.defined()) {
+    result.pairs += batch.keyframes.student_left.size(0) * batch.keyframes.student_left.size(1);
+  }
   return result;
 }
 

@@ -17,8 +17,8 @@
 
 #include <functional>
 #include <map>
-#include <string>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "model/loss.h"
@@ -42,11 +42,15 @@ struct TrainerOptions {
   // a weight by at most about lr per step, so a short stage cannot take it far: its parameters
   // form their own group at fusion_lr_scale * lr.
   double fusion_lr_scale = 1.0;
-  double eps = 10.0;           // ST-CFM sharpness, 1/px
-  double tau = 1.0;            // ST-CFM threshold, px
-  bool no_video = false;       // I2V: no clip term
-  bool no_fvp = false;         // the student's clip term in IP mode
-  bool no_stcfm = false;       // V2V: W = 1 (and no BVP pass)
+  double eps = 10.0;      // ST-CFM sharpness, 1/px
+  double tau = 1.0;       // ST-CFM threshold, px
+  bool no_video = false;  // I2V: no clip term
+  bool no_fvp = false;    // the student's clip term in IP mode
+  bool no_stcfm = false;  // V2V: W = 1 (and no BVP pass)
+  // Any stage: the student also runs its clip mode on clips that end at a labelled frame
+  // (TrainingBatch::keyframes) and learns from their ground truth, so that the fusion learns
+  // from exact labels what the neighbour's state is worth (not in the paper; see train_config.h).
+  bool keyframe_clips = false;
   torch::Device device = torch::kCPU;
 };
 
@@ -64,20 +68,24 @@ struct PairBatch {
   torch::Tensor left, right, disparity, valid;
 };
 
-// Clips [T,B,3,H,W] RGB 0..255: the teacher's clean views and the student's augmented ones.
+// Clips [T,B,3,H,W] RGB 0..255: the teacher's clean views and the student's augmented ones;
+// ground truth disparity and validity [T,B,1,H,W] of the same crops (zero where none).
 struct ClipBatch {
   torch::Tensor teacher_left, teacher_right, student_left, student_right;
+  torch::Tensor disparity, valid;
 };
 
 // What a step consumes; the parts the stage does not use stay undefined.
 struct TrainingBatch {
-  PairBatch pairs;  // pretrain, I2V
-  ClipBatch clips;  // I2V (unless no_video), V2V
+  PairBatch pairs;      // pretrain, I2V
+  ClipBatch clips;      // I2V (unless no_video), V2V
+  ClipBatch keyframes;  // with keyframe_clips: clips that end at a labelled frame
 };
 
 // Augmented cv::Mat samples -> tensors on `device` (empty vectors -> undefined tensors).
 TrainingBatch make_batch(const std::vector<TrainingPair>& pairs,
-                         const std::vector<TrainingClip>& clips, torch::Device device);
+                         const std::vector<TrainingClip>& clips, torch::Device device,
+                         const std::vector<TrainingClip>& keyframe_clips = {});
 
 // The student's targets for the clip term: one disparity [B,1,H,W] per frame and, in V2V with
 // ST-CFM, one weight map per frame.
@@ -87,19 +95,20 @@ struct TeacherTargets {
   std::optional<double> mean_confidence;  // mean of every W
 };
 
-// The student's loss and its terms (0-d tensors; image/video are zeros when absent).
+// The student's loss and its terms (0-d tensors; image/video/keyframe are zeros when absent).
 struct LossTerms {
-  torch::Tensor total, image, video;
+  torch::Tensor total, image, video, keyframe;
   std::optional<double> epe;  // student on the labelled pairs, px
 };
 
 struct StepResult {
-  double loss = 0, image_loss = 0, video_loss = 0;
-  double grad_norm = 0;  // before clipping
+  double loss = 0, image_loss = 0, video_loss = 0, keyframe_loss = 0;
+  bool has_keyframe_loss = false;  // the step had keyframe clips
+  double grad_norm = 0;            // before clipping
   // Per module group (module_group_of), before clipping: fusion, gru, context, feature, volume,
   // upsample.
   std::map<std::string, double> grad_norms;
-  double lr = 0;         // the learning rate this step used
+  double lr = 0;  // the learning rate this step used
   std::optional<double> confidence, epe;
   int64_t pairs = 0;  // stereo pairs the student processed
 };

@@ -119,9 +119,26 @@ Dataset open_training_data(const std::vector<std::string>& roots, const std::str
   return merged;
 }
 
+std::vector<KeyframeClip> keyframe_clips(const Dataset& dataset, std::size_t length) {
+  std::vector<KeyframeClip> result;
+  if (length == 0) return result;
+  for (const FrameRef& frame : labelled_frames(dataset)) {
+    const SequencePtr& sequence = dataset.sequences[frame.sequence].sequence;
+    const std::size_t size = sequence ? sequence->size() : 0;
+    if (size < length) continue;
+    if (frame.index + 1 >= length) {
+      result.push_back({{frame.sequence, frame.index + 1 - length, length}, false});
+    } else {
+      result.push_back({{frame.sequence, frame.index, length}, true});
+    }
+  }
+  return result;
+}
+
 TrainingSampler::TrainingSampler(const Dataset& dataset, std::size_t clip_length)
     : labelled_(labelled_frames(dataset)) {
   if (clip_length > 0) clips_ = clips(dataset, clip_length, 1);
+  keyframe_clips_ = keyframe_clips(dataset, clip_length);
 }
 
 FrameRef TrainingSampler::labelled(TrainingRng& rng) const {
@@ -133,6 +150,14 @@ FrameRef TrainingSampler::labelled(TrainingRng& rng) const {
 ClipRef TrainingSampler::clip(TrainingRng& rng) const {
   if (clips_.empty()) throw std::logic_error("training sampler: no clip to draw");
   return clips_[static_cast<std::size_t>(rng.integer(0, static_cast<int64_t>(clips_.size())))];
+}
+
+KeyframeClip TrainingSampler::keyframe_clip(TrainingRng& rng) const {
+  if (keyframe_clips_.empty()) {
+    throw std::logic_error("training sampler: no keyframe clip to draw");
+  }
+  return keyframe_clips_[static_cast<std::size_t>(
+      rng.integer(0, static_cast<int64_t>(keyframe_clips_.size())))];
 }
 
 BatchShard batch_shard(std::size_t per_process, int rank) {
@@ -163,6 +188,22 @@ std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sa
   for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
     TrainingRng sample = sample_rng(key, j);
     result.push_back(augment_clip(read_clip(dataset, sampler.clip(sample)), sample, options));
+  }
+  return result;
+}
+
+std::vector<TrainingClip> draw_keyframe_clips(Dataset& dataset, const TrainingSampler& sampler,
+                                              TrainingRng& rng, BatchShard shard,
+                                              const AugmentOptions& options) {
+  std::vector<TrainingClip> result;
+  if (shard.count == 0) return result;
+  const uint64_t key = batch_key(rng);
+  for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
+    TrainingRng sample = sample_rng(key, j);
+    const KeyframeClip drawn = sampler.keyframe_clip(sample);
+    std::vector<StereoFrame> frames = read_clip(dataset, drawn.clip);
+    if (drawn.reversed) std::reverse(frames.begin(), frames.end());
+    result.push_back(augment_clip(frames, sample, options));
   }
   return result;
 }

@@ -30,7 +30,20 @@ std::vector<std::string> training_data_kinds();
 // std::runtime_error("training data 'ROOT': ...") when a root opens as neither.
 Dataset open_training_data(const std::vector<std::string>& roots, const std::string& kind);
 
-// Chooses labelled frames and clips of `clip_length` consecutive frames (stride 1).
+// A clip whose last frame, in the order the network sees it, is a labelled frame: the keyframe
+// with the clip_length - 1 frames before it, or, when the keyframe is too close to the start of
+// its sequence, the frames after it in reverse time order (FVP on a reversed clip is BVP, which
+// the same weights serve).
+struct KeyframeClip {
+  ClipRef clip;           // the frames in time order
+  bool reversed = false;  // the network sees them last to first
+};
+
+// The keyframe clip of every labelled frame of a sequence with at least `length` frames.
+std::vector<KeyframeClip> keyframe_clips(const Dataset& dataset, std::size_t length);
+
+// Chooses labelled frames, clips of `clip_length` consecutive frames (stride 1) and keyframe
+// clips of the same length.
 class TrainingSampler {
  public:
   // clip_length 0 = the run needs no clips.
@@ -38,13 +51,17 @@ class TrainingSampler {
 
   std::size_t labelled_count() const { return labelled_.size(); }
   std::size_t clip_count() const { return clips_.size(); }
-  // A uniformly drawn labelled frame / clip; throws std::logic_error when there is none.
+  std::size_t keyframe_clip_count() const { return keyframe_clips_.size(); }
+  // A uniformly drawn labelled frame / clip / keyframe clip; throws std::logic_error when there
+  // is none.
   FrameRef labelled(TrainingRng& rng) const;
   ClipRef clip(TrainingRng& rng) const;
+  KeyframeClip keyframe_clip(TrainingRng& rng) const;
 
  private:
   std::vector<FrameRef> labelled_;
   std::vector<ClipRef> clips_;
+  std::vector<KeyframeClip> keyframe_clips_;
 };
 
 // The samples [first, first + count) of a step's global batch that one process draws.
@@ -66,6 +83,11 @@ std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sa
 std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
                                      TrainingRng& rng, BatchShard shard,
                                      const AugmentOptions& options);
+// The same for keyframe clips: frames in the order the network sees them, each with its ground
+// truth (TrainingClip::disparity / valid).
+std::vector<TrainingClip> draw_keyframe_clips(Dataset& dataset, const TrainingSampler& sampler,
+                                              TrainingRng& rng, BatchShard shard,
+                                              const AugmentOptions& options);
 // The whole batch: samples 0..count-1 (BatchShard{0, count}).
 std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
                                      TrainingRng& rng, std::size_t count,

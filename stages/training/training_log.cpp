@@ -109,17 +109,18 @@ Series series_of(const std::vector<StepRecord>& records, const std::string& name
 }  // namespace
 
 std::string to_json_line(const StepRecord& r) {
-  const json line = {{"step", r.step},
-                     {"loss", r.loss},
-                     {"image_loss", r.image_loss},
-                     {"video_loss", r.video_loss},
-                     {"lr", r.lr},
-                     {"confidence", optional_value(r.confidence)},
-                     {"epe", optional_value(r.epe)},
-                     {"grad_norm", r.grad_norm},
-                     {"grad_norms", r.grad_norms},
-                     {"pairs_per_s", r.pairs_per_second},
-                     {"seconds", r.seconds}};
+  json line = {{"step", r.step},
+               {"loss", r.loss},
+               {"image_loss", r.image_loss},
+               {"video_loss", r.video_loss},
+               {"lr", r.lr},
+               {"confidence", optional_value(r.confidence)},
+               {"epe", optional_value(r.epe)},
+               {"grad_norm", r.grad_norm},
+               {"grad_norms", r.grad_norms},
+               {"pairs_per_s", r.pairs_per_second},
+               {"seconds", r.seconds}};
+  if (r.keyframe_loss) line["keyframe_loss"] = *r.keyframe_loss;
   return line.dump();
 }
 
@@ -131,6 +132,7 @@ StepRecord parse_json_line(const std::string& line, const std::string& source) {
     r.loss = object.at("loss").get<double>();
     r.image_loss = object.at("image_loss").get<double>();
     r.video_loss = object.at("video_loss").get<double>();
+    r.keyframe_loss = optional_field(object, "keyframe_loss");
     r.lr = object.at("lr").get<double>();
     r.confidence = optional_field(object, "confidence");
     r.epe = optional_field(object, "epe");
@@ -196,13 +198,14 @@ cv::Mat plot_training_curves(const std::vector<StepRecord>& records, cv::Size si
   const double last = static_cast<double>(records.back().step);
   const int w = size.width / 2;
   const int h = size.height / 2;
-  const cv::Scalar blue(200, 80, 0), red(0, 0, 200), green(0, 150, 0);
+  const cv::Scalar blue(200, 80, 0), red(0, 0, 200), green(0, 150, 0), orange(0, 140, 255);
   using R = StepRecord;
   draw_panel(
       canvas, {0, 0, w, h}, "loss (log scale)",
       {series_of(records, "total", blue, [](const R& r) { return std::optional(r.loss); }),
        series_of(records, "image", red, [](const R& r) { return std::optional(r.image_loss); }),
-       series_of(records, "video", green, [](const R& r) { return std::optional(r.video_loss); })},
+       series_of(records, "video", green, [](const R& r) { return std::optional(r.video_loss); }),
+       series_of(records, "keyframe", orange, [](const R& r) { return r.keyframe_loss; })},
       true, last);
   draw_panel(canvas, {w, 0, w, h}, "learning rate",
              {series_of(records, "lr", blue, [](const R& r) { return std::optional(r.lr); })},

@@ -1,15 +1,17 @@
 // The training log: one JSON object per step in RUNDIR/train_log.jsonl, appended and flushed as
 // each step ends, and the end-of-run plot of its curves (OpenCV drawing).
 //
-// A line holds {"step", "loss", "image_loss", "video_loss", "lr", "confidence", "epe",
-// "grad_norm", "grad_norms" ({module group: norm}), "pairs_per_s", "seconds"}; "confidence" (mean ST-CFM weight, V2V) and "epe"
-// (student on the labelled batch, px) are null when the stage has none. Not thread-safe.
+// A line holds {"step", "loss", "image_loss", "video_loss", "keyframe_loss" (only with
+// --keyframe-clips), "lr", "confidence", "epe",
+// "grad_norm", "grad_norms" ({module group: norm}), "pairs_per_s", "seconds"}; "confidence" (mean
+// ST-CFM weight, V2V) and "epe" (student on the labelled batch, px) are null when the stage has
+// none. Not thread-safe.
 #pragma once
 
 #include <cstdint>
 #include <fstream>
-#include <opencv2/core.hpp>
 #include <map>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -17,17 +19,18 @@
 namespace tistsl::stages {
 
 struct StepRecord {
-  int64_t step = 0;                  // steps completed, 1-based
-  double loss = 0.0;                 // total student loss
-  double image_loss = 0.0;           // labelled-image term (pretrain, I2V), else 0
-  double video_loss = 0.0;           // clip term (I2V, V2V), else 0
-  double lr = 0.0;                   // learning rate this step used
-  std::optional<double> confidence;  // mean ST-CFM weight over the clip (V2V)
-  std::optional<double> epe;         // student's end-point error on the labelled pairs, px
-  double grad_norm = 0.0;            // gradient norm before clipping
+  int64_t step = 0;                          // steps completed, 1-based
+  double loss = 0.0;                         // total student loss
+  double image_loss = 0.0;                   // labelled-image term (pretrain, I2V), else 0
+  double video_loss = 0.0;                   // clip term (I2V, V2V), else 0
+  std::optional<double> keyframe_loss;       // keyframe-clip term (--keyframe-clips), else absent
+  double lr = 0.0;                           // learning rate this step used
+  std::optional<double> confidence;          // mean ST-CFM weight over the clip (V2V)
+  std::optional<double> epe;                 // student's end-point error on the labelled pairs, px
+  double grad_norm = 0.0;                    // gradient norm before clipping
   std::map<std::string, double> grad_norms;  // per module group (trainer.h), before clipping
-  double pairs_per_second = 0.0;     // stereo pairs the student processed per second
-  double seconds = 0.0;              // wall time of the step, s
+  double pairs_per_second = 0.0;             // stereo pairs the student processed per second
+  double seconds = 0.0;                      // wall time of the step, s
 };
 
 std::string to_json_line(const StepRecord& record);

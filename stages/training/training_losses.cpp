@@ -36,6 +36,25 @@ torch::Tensor clip_distillation_loss(const std::vector<model::Prediction>& stude
   return loss;
 }
 
+torch::Tensor clip_ground_truth_loss(const std::vector<model::Prediction>& student,
+                                     const torch::Tensor& gt, const torch::Tensor& valid,
+                                     const model::SequenceLossOptions& options) {
+  if (!gt.defined() || !valid.defined() || static_cast<int64_t>(student.size()) != gt.size(0) ||
+      valid.size(0) != gt.size(0)) {
+    throw std::invalid_argument(
+        "clip ground-truth loss: " + std::to_string(student.size()) + " student frames but " +
+        (gt.defined() ? std::to_string(gt.size(0)) : "no") + " ground-truth frames");
+  }
+  if (student.empty()) throw std::invalid_argument("clip ground-truth loss: the clip has no frame");
+  torch::Tensor loss;
+  for (std::size_t t = 0; t < student.size(); ++t) {
+    const auto i = static_cast<int64_t>(t);
+    const torch::Tensor term = model::sequence_loss(student[t], gt[i], valid[i], options);
+    loss = loss.defined() ? loss + term : term;
+  }
+  return loss;
+}
+
 double mean_end_point_error(const torch::Tensor& prediction, const torch::Tensor& gt,
                             const torch::Tensor& valid, double max_disp) {
   torch::NoGradGuard no_grad;

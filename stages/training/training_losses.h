@@ -29,6 +29,13 @@ torch::Tensor clip_distillation_loss(const std::vector<model::Prediction>& stude
                                      const std::vector<torch::Tensor>& weights,
                                      const model::SequenceLossOptions& options = {});
 
+// sum over frames t of sequence_loss(student[t], gt[t], valid[t]) for clips of ground truth
+// gt, valid [T,B,1,H,W]: a frame without a valid pixel adds 0. The keyframe-clip term
+// (TrainerOptions::keyframe_clips). Throws std::invalid_argument when the frame counts differ.
+torch::Tensor clip_ground_truth_loss(const std::vector<model::Prediction>& student,
+                                     const torch::Tensor& gt, const torch::Tensor& valid,
+                                     const model::SequenceLossOptions& options = {});
+
 // Mean |prediction - gt| over pixels with valid >= 0.5 and |gt| < max_disp, px (no gradient);
 // 0 when there is none.
 double mean_end_point_error(const torch::Tensor& prediction, const torch::Tensor& gt,

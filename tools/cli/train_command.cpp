@@ -40,6 +40,9 @@ void add_ablation_flags(CLI::App* command, TrainArguments& args) {
                     "no IGEV augmentation: a plain random crop only");
   command->add_flag("--frame-augment", c.frame_augment,
                     "clips: the student's colour jitter and eraser drawn per frame, not per clip");
+  command->add_flag("--keyframe-clips", c.keyframe_clips,
+                    "also train the student's clip mode on clips ending at a labelled frame, "
+                    "against its ground truth (not in the paper)");
 }
 
 void add_distributed_options(CLI::App* command, TrainArguments& args) {

@@ -219,7 +219,8 @@ json stages_json(const ProtocolConfig& c) {
                    {"no_stcfm", t.no_stcfm},
                    {"fusion_lr_scale", t.fusion_lr_scale},
                    {"augment", t.augment},
-                   {"frame_augment", t.frame_augment}};
+                   {"frame_augment", t.frame_augment},
+                   {"keyframe_clips", t.keyframe_clips}};
   }
   return out;
 }

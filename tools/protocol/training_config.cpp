@@ -13,27 +13,14 @@ namespace {
 
 using Reader = ConfigReader;
 
-// One key a line, in TrainConfig's order.
-const std::set<std::string> kTrainKeys = {"batch",
-                                          "clip",
-                                          "crop",
-                                          "iters",
-                                          "lr",
-                                          "weight_decay",
-                                          "momentum",
-                                          "fusion_lr_scale",
-                                          "eps",
-                                          "tau",
-                                          "no_video",
-                                          "no_fvp",
-                                          "no_stcfm",
-                                          "augment",
-                                          "frame_augment",
-                                          "seed",
-                                          "threads",
-                                          "device",
-                                          "checkpoint_every",
-                                          "log_every"};
+// In TrainConfig's order.
+const std::set<std::string> kTrainKeys = {
+    "batch",    "clip",         "crop",          "iters",
+    "lr",       "weight_decay", "momentum",      "fusion_lr_scale",
+    "eps",      "tau",          "no_video",      "no_fvp",
+    "no_stcfm", "augment",      "frame_augment", "keyframe_clips",
+    "seed",     "threads",      "device",        "checkpoint_every",
+    "log_every"};
 
 void read_train_keys(const Reader& r, stages::TrainConfig& c) {
   r.get_int("batch", c.batch, 1);
@@ -59,6 +46,7 @@ void read_train_keys(const Reader& r, stages::TrainConfig& c) {
   r.get("no_stcfm", c.no_stcfm);
   r.get("augment", c.augment);
   r.get("frame_augment", c.frame_augment);
+  r.get("keyframe_clips", c.keyframe_clips);
   int64_t seed = static_cast<int64_t>(c.seed);
   r.get_int("seed", seed, 0);
   c.seed = static_cast<uint64_t>(seed);

@@ -53,7 +53,9 @@ TrainingBatch combined(const TrainingBatch& a, const TrainingBatch& b) {
   both.clips = {torch::cat({a.clips.teacher_left, b.clips.teacher_left}, 1),
                 torch::cat({a.clips.teacher_right, b.clips.teacher_right}, 1),
                 torch::cat({a.clips.student_left, b.clips.student_left}, 1),
-                torch::cat({a.clips.student_right, b.clips.student_right}, 1)};
+                torch::cat({a.clips.student_right, b.clips.student_right}, 1),
+                {},
+                {}};
   return both;
 }
 

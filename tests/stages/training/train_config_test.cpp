@@ -52,6 +52,25 @@ TEST(TrainConfig, AblationSwitchesOnlyWhereTheyApply) {
   EXPECT_EQ(error_of(c), "");
 }
 
+TEST(TrainConfig, KeyframeClipsNeedVideoAndEnterTheIdentity) {
+  for (const char* stage : {"pretrain", "i2v", "v2v"}) {
+    TrainConfig c = base(stage);
+    c.keyframe_clips = true;
+    EXPECT_EQ(error_of(c), "") << stage;
+    c.clip = 1;
+    EXPECT_NE(error_of(c).find("--clip"), std::string::npos) << stage;
+  }
+  TrainConfig c = base("i2v");
+  c.keyframe_clips = true;
+  c.no_video = true;
+  EXPECT_NE(error_of(c).find("--keyframe-clips trains on video"), std::string::npos);
+  const TrainConfig plain = base("i2v");
+  EXPECT_EQ(training_identity_json(plain).find("keyframe_clips"), std::string::npos);
+  TrainConfig keyframes = plain;
+  keyframes.keyframe_clips = true;
+  EXPECT_THROW(check_resumable(training_identity_json(plain), keyframes, "ck"), std::runtime_error);
+}
+
 TEST(TrainConfig, RejectsBadNumbers) {
   const auto with = [](auto change) {
     TrainConfig c = base("v2v");

@@ -103,6 +103,53 @@ TEST(Trainer, NoFvpPutsTheStudentClipTermInImageMode) {
   EXPECT_NEAR(ip_terms.image.item<double>(), fvp_terms.image.item<double>(), 1e-6);
 }
 
+// A keyframe clip of the tiny batch's student views: ground truth on the last frame only, as a
+// label-first video gives it.
+ClipBatch keyframe_clip_of(const TrainingBatch& batch) {
+  ClipBatch keyframes = batch.clips;
+  const int64_t frames = keyframes.student_left.size(0);
+  keyframes.disparity = torch::zeros({frames, 1, 1, 64, 96});
+  keyframes.valid = torch::zeros({frames, 1, 1, 64, 96});
+  keyframes.disparity[frames - 1] = batch.pairs.disparity;
+  keyframes.valid[frames - 1] = 1.0;
+  return keyframes;
+}
+
+TEST(Trainer, KeyframeClipsAddTheStudentFvpAgainstTheKeyframesGroundTruth) {
+  TrainerOptions options = tiny_options(TrainingStage::kI2V);
+  options.keyframe_clips = true;
+  Trainer trainer = make_trainer(options);
+  TrainingBatch batch = tiny_batch(8, 3);
+  const TeacherTargets targets = trainer.teacher_targets(batch);
+  const LossTerms without = trainer.student_loss(batch, targets);
+  EXPECT_EQ(without.keyframe.item<double>(), 0.0);  // no keyframe clip in the batch
+  batch.keyframes = keyframe_clip_of(batch);
+  const LossTerms terms = trainer.student_loss(batch, targets);
+  // The term is the sequence loss of the student's FVP on the keyframe, the only labelled frame.
+  const auto predictions =
+      trainer.student()->forward_clip(batch.keyframes.student_left, batch.keyframes.student_right,
+                                      model::Mode::kForward, kIters, model::Outputs::kTraining);
+  const double expected =
+      model::sequence_loss(predictions.back(), batch.pairs.disparity, batch.pairs.valid)
+          .item<double>();
+  EXPECT_NEAR(terms.keyframe.item<double>(), expected, 1e-5 * expected);
+  const double ip_last =
+      model::sequence_loss(trainer.student()->forward(batch.keyframes.student_left[2],
+                                                      batch.keyframes.student_right[2], kIters,
+                                                      model::Outputs::kTraining),
+                           batch.pairs.disparity, batch.pairs.valid)
+          .item<double>();
+  EXPECT_GT(std::abs(expected - ip_last), 1e-4 * expected);  // FVP, not IP, of the keyframe
+  EXPECT_NEAR(terms.total.item<double>(),
+              without.total.item<double>() + terms.keyframe.item<double>(), 1e-4 * expected);
+  // It trains the fusion from the ground truth: the neighbour half of conv_f gets a gradient.
+  const StepResult result = trainer.student_update(batch, targets);
+  EXPECT_TRUE(result.has_keyframe_loss);
+  EXPECT_NEAR(result.keyframe_loss, expected, 1e-4 * expected);
+  EXPECT_GT(result.grad_norms.at("fusion"), 0.0);
+  EXPECT_EQ(result.pairs, 1 + 3 + 3);
+}
+
 TEST(Trainer, V2VWeightsTheFvpDistillationByStCfm) {
   TrainerOptions options = tiny_options(TrainingStage::kV2V);
   Trainer trainer = make_trainer(options);
@@ -251,8 +298,12 @@ TEST(Trainer, ModuleGroupsFollowTheParameterNames) {
   Trainer trainer = make_trainer(tiny_options(TrainingStage::kPretrain));
   for (const auto& item : trainer.student()->named_parameters()) {
     const std::string group = module_group_of(item.key());
-    if (item.key().rfind("classifier", 0) == 0) EXPECT_EQ(group, "volume");
-    if (item.key().rfind("desc", 0) == 0) EXPECT_EQ(group, "feature");
+    if (item.key().rfind("classifier", 0) == 0) {
+      EXPECT_EQ(group, "volume");
+    }
+    if (item.key().rfind("desc", 0) == 0) {
+      EXPECT_EQ(group, "feature");
+    }
   }
 }
 

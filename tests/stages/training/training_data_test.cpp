@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "stages/synth/synth_writer.h"
+#include "stages/synth/synthetic_video.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {
@@ -69,6 +70,45 @@ TEST(TrainingData, MergesRootsAndSamplesReproducibly) {
   ASSERT_EQ(clips.size(), 2u);
   EXPECT_EQ(clips[1].student_right.size(), 4u);
   EXPECT_EQ(draw_pairs(dataset, sampler, rng, 3, crop).size(), 3u);
+}
+
+TEST(TrainingData, KeyframeClipsEndAtTheLabelledFrame) {
+  const std::string dir = synthetic_directory("training_data_keyframes", 8);
+  for (const int t : {1, 2, 4, 5, 6, 7}) {
+    ASSERT_TRUE(fs::remove(fs::path(dir) / "disparity" / (synth_frame_name(t) + ".pfm"))) << t;
+  }
+  Dataset dataset = open_training_data({dir}, "directory");
+  ASSERT_EQ(dataset.sequences[0].labelled, (std::vector<std::size_t>{0, 3}));
+  const std::vector<KeyframeClip> clips = keyframe_clips(dataset, 4);
+  ASSERT_EQ(clips.size(), 2u);
+  // Frame 0 has no frame before it: frames 0..3, seen last to first.
+  EXPECT_EQ(clips[0].clip.first, 0u);
+  EXPECT_TRUE(clips[0].reversed);
+  // Frame 3 has three before it: frames 0..3 in time order.
+  EXPECT_EQ(clips[1].clip.first, 0u);
+  EXPECT_FALSE(clips[1].reversed);
+  EXPECT_TRUE(keyframe_clips(dataset, 9).empty());  // the sequence is shorter than the clip
+  const TrainingSampler sampler(dataset, 4);
+  EXPECT_EQ(sampler.keyframe_clip_count(), 2u);
+  AugmentOptions crop;
+  crop.crop_height = 32;
+  crop.crop_width = 64;
+  crop.photometric = false;
+  TrainingRng rng(5);
+  for (int draw = 0; draw < 6; ++draw) {
+    const std::vector<TrainingClip> drawn =
+        draw_keyframe_clips(dataset, sampler, rng, BatchShard{0, 1}, crop);
+    ASSERT_EQ(drawn.size(), 1u);
+    const TrainingClip& clip = drawn[0];
+    ASSERT_EQ(clip.valid.size(), 4u);
+    // The last frame the network sees is the keyframe, with its ground truth; of the others only
+    // frame 0 or 3 (the other keyframe) may be labelled, never frames 1 and 2 (seen 2nd and 3rd).
+    EXPECT_GT(cv::countNonZero(clip.valid[3]), 0);
+    EXPECT_EQ(cv::countNonZero(clip.valid[1]), 0);
+    EXPECT_EQ(cv::countNonZero(clip.valid[2]), 0);
+    EXPECT_GT(cv::countNonZero(clip.valid[0]), 0);
+    EXPECT_EQ(cv::countNonZero(clip.disparity[1]), 0);
+  }
 }
 
 bool same_image(const cv::Mat& a, const cv::Mat& b) {

@@ -53,6 +53,16 @@ TEST(TrainingLog, GradientNormsPerModuleRoundTripAndOldLogsStillRead) {
       "test");
   EXPECT_TRUE(old.grad_norms.empty());
   EXPECT_DOUBLE_EQ(old.grad_norm, 3.0);
+  EXPECT_FALSE(old.keyframe_loss.has_value());
+}
+
+TEST(TrainingLog, KeyframeLossIsWrittenOnlyWhenTheStepHadOne) {
+  StepRecord a = record(5, false);
+  EXPECT_EQ(to_json_line(a).find("keyframe_loss"), std::string::npos);
+  a.keyframe_loss = 1.25;
+  const StepRecord b = parse_json_line(to_json_line(a), "test");
+  ASSERT_TRUE(b.keyframe_loss.has_value());
+  EXPECT_DOUBLE_EQ(*b.keyframe_loss, 1.25);
 }
 
 TEST(TrainingLog, ResumeKeepsStepsUpToTheCheckpointAndDropsATornLine) {

@@ -12,7 +12,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 work="${1:-$root/out/pilot_target}"
 bin="$root/build/tistsl"
-init="$root/data/weights/tistsl_small_synthetic_int8.safetensors"
+init="$root/data/weights/source_pretrained_int8.safetensors"
 mkdir -p "$work"
 
 for s in 100 101 102 103 104 105; do

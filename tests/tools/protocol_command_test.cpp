@@ -170,7 +170,7 @@ std::string tiny_synthetic(int test_frames) {
     "common": {"batch": 1, "clip": 2, "crop": "64x96", "iters": 1, "threads": 1, "log_every": 1},
     "stages": [{"name": "P", "stage": "pretrain", "steps": 1},
       {"name": "R1", "stage": "i2v", "from": "P", "steps": 1, "no_video": true},
-      {"name": "R2", "stage": "i2v", "from": "P", "steps": 1},
+      {"name": "R2", "stage": "i2v", "from": "R1", "steps": 1, "keyframe_clips": true},
       {"name": "R3", "stage": "i2v", "from": "P", "steps": 1, "no_fvp": true},
       {"name": "R4", "stage": "v2v", "from": "R2", "steps": 1, "no_stcfm": true},
       {"name": "R5", "stage": "v2v", "from": "R2", "steps": 1}]},

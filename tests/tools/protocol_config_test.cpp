@@ -166,15 +166,17 @@ TEST(ProtocolConfig, CommittedSyntheticConfigRunsTableThreeAtACpuBudget) {
   EXPECT_EQ(c.synthetic.train.domain, "target");
   EXPECT_EQ(c.synthetic.source.domain, "source");
   EXPECT_GE(c.training.seeds.size(), 2u);
-  EXPECT_EQ(c.training.init, "data/weights/tistsl_small_synthetic_int8.safetensors");
+  EXPECT_EQ(c.training.init, "data/weights/source_pretrained_int8.safetensors");
   ASSERT_EQ(c.training.stages.size(), 6u);
   EXPECT_TRUE(c.training.stages[0].shared);  // P trains once, on the source videos
   for (std::size_t i = 1; i < c.training.stages.size(); ++i) {
     const ProtocolStage& stage = c.training.stages[i];
     EXPECT_FALSE(stage.shared) << stage.name;
-    EXPECT_EQ(stage.from, i <= 3 ? "P" : "R2") << stage.name;
+    // R1 from P; R2 and R3 from R1, the teacher trained on the labels; R4 and R5 from R2.
+    EXPECT_EQ(stage.from, i == 1 ? "P" : i <= 3 ? "R1" : "R2") << stage.name;
     EXPECT_EQ(stage.train.steps, c.training.stages[1].train.steps) << stage.name;
-    EXPECT_DOUBLE_EQ(stage.train.lr, 2e-4) << stage.name;
+    EXPECT_DOUBLE_EQ(stage.train.lr, i <= 3 ? 2e-4 : 5e-5) << stage.name;
+    EXPECT_EQ(stage.train.keyframe_clips, i >= 2) << stage.name;
     EXPECT_EQ(stage.train.dataset, "directory") << stage.name;
   }
   EXPECT_EQ(c.inference.iters, 12);

@@ -262,7 +262,8 @@ TEST(ProtocolCommand, SyntheticTableThreeRunsEndToEnd) {
   EXPECT_FALSE(fs::exists(out + "/runs/P_fvp/seed_1"));
   const nlohmann::json r2 = nlohmann::json::parse(read_text(out + "/train/seed_1/R2/train.json"));
   EXPECT_EQ(r2["seed"], 1);
-  EXPECT_EQ(r2["init"], out + "/train/shared/P/weights.safetensors");
+  EXPECT_EQ(r2["init"], out + "/train/seed_1/R1/weights.safetensors");  // R2 from R1
+  EXPECT_EQ(r2["keyframe_clips"], true);
   const nlohmann::json r5 = nlohmann::json::parse(read_text(out + "/train/seed_0/R5/train.json"));
   EXPECT_EQ(r5["init"], out + "/train/seed_0/R2/weights.safetensors");
   EXPECT_NE(read_text(out + "/eval/R5_bidirectional.json").find("confidence_auroc"),

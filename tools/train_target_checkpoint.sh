@@ -1,20 +1,23 @@
 #!/usr/bin/env bash
-# Trains the embedded checkpoint on target-domain video from sparse labels, and the no-video
-# baseline with the same schedule (data/weights/README.md, "The target-domain checkpoint"):
+# The second target-domain pilot (data/weights/README.md, "Keyframe clips"): the candidates for an
+# embedded checkpoint trained on target-domain video from sparse labels, and the no-video
+# baselines with the same labels and steps:
 #
-#   P    the source-domain model, data/weights/source_pretrained_int8.safetensors (the embedded
-#        checkpoint until this script replaced it; tools/train_embedded_checkpoint.sh trains it
-#        on clean synthetic video: pretrain, I2V, V2V);
+#   P    the source-domain model, data/weights/source_pretrained_int8.safetensors (the same bytes
+#        as the embedded checkpoint; tools/train_embedded_checkpoint.sh trains it on clean
+#        synthetic video: pretrain, I2V, V2V);
 #   B    I2V --no-video from P, 150 steps: the image model fine-tuned on the labelled frames
 #        (the paper's "teacher trained solely on labeled image data"), the teacher of K;
 #   K    I2V from B with --keyframe-clips, 150 steps: the paper's I2V (student FVP on teacher IP
 #        pseudo labels plus student IP on the labels) and the student's FVP on clips that end at
 #        a labelled frame, against its ground truth;
-#   V    V2V from K with --keyframe-clips, 80 steps at lr 5e-5 (ST-CFM eps 10, tau 1): the
-#        embedded checkpoint, stored as int8;
+#   V    V2V from K with --keyframe-clips, 80 steps at lr 5e-5 (ST-CFM eps 10, tau 1);
 #   BL1  I2V --no-video from B, 150 steps, and BL2 from BL1, 80 steps at lr 5e-5: the baseline,
 #        the same labelled data and the same number of steps at the same learning rates as
-#        B -> K -> V, without video; stored as int8 (baseline_no_video_int8.safetensors).
+#        B -> K -> V, without video;
+#   S    a supervised cool-down of K: --stage pretrain --keyframe-clips, 60 steps at lr 2e-5, on
+#        the target keyframes and 2 fully labelled source videos (seeds 510, 511); BL3 the same
+#        cool-down of BL2 without keyframe clips.
 #
 # Data (320x256, 24 frames): 16 target-domain training videos (seeds 100-115) labelled on frame 0
 # only, and 4 source-domain videos (seeds 500-503) labelled every 6th frame, so that the labelled
@@ -23,7 +26,7 @@
 # 30 x lr, one photometric draw per student frame.
 #
 # usage: tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
-# 75 minutes on an idle 2-core machine. Stages whose weights exist are skipped, interrupted ones
+# 80 minutes on an idle 2-core machine. Stages whose weights exist are skipped, interrupted ones
 # resume; P=FILE starts from other weights.
 set -euo pipefail
 
@@ -44,7 +47,12 @@ for s in 500 501 502 503; do
   [ -d "$work/source/s$s" ] ||
     "$bin" synth --domain source --out "$work/source/s$s" --frames 24 --seed "$s" --label-every 6
 done
+for s in 510 511; do
+  [ -d "$work/source_full/s$s" ] ||
+    "$bin" synth --domain source --out "$work/source_full/s$s" --frames 24 --seed "$s"
+done
 data="$(ls -d "$work"/train/v* "$work"/source/s* | paste -sd,)"
+labels="$(ls -d "$work"/train/v* "$work"/source_full/s* | paste -sd,)"
 
 stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
   local name="$1" kind="$2" init="$3" seed="$4" steps="$5"
@@ -52,7 +60,7 @@ stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
   [ -f "$work/runs/$name/weights.safetensors" ] && return 0
   local resume=()
   [ -f "$work/runs/$name/checkpoint.safetensors" ] && resume=(--resume)
-  "$bin" train --stage "$kind" --init "$init" --data "$data" --out "$work/runs/$name" \
+  "$bin" train --stage "$kind" --init "$init" --data "${DATA:-$data}" --out "$work/runs/$name" \
     --crop 128x160 --iters 8 --clip 4 --batch 1 --steps "$steps" --threads "$threads" \
     --seed "$seed" --momentum 0.9 --checkpoint-every 25 --log-every 10 "$@" "${resume[@]}"
 }
@@ -63,9 +71,6 @@ stage K i2v "$work/runs/B/weights.safetensors" 2 150 "${video[@]}"
 stage V v2v "$work/runs/K/weights.safetensors" 3 80 "${video[@]}" --lr 5e-5
 stage BL1 i2v "$work/runs/B/weights.safetensors" 2 150 --no-video
 stage BL2 i2v "$work/runs/BL1/weights.safetensors" 3 80 --no-video --lr 5e-5
-
-"$bin" convert --in "$work/runs/V/weights.safetensors" --out "$work/embedded_int8.safetensors" \
-  --storage int8
-"$bin" convert --in "$work/runs/BL2/weights.safetensors" \
-  --out "$work/baseline_no_video_int8.safetensors" --storage int8
-echo "weights: $work/embedded_int8.safetensors, $work/baseline_no_video_int8.safetensors"
+DATA="$labels" stage S pretrain "$work/runs/K/weights.safetensors" 4 60 "${video[@]}" --lr 2e-5
+DATA="$labels" stage BL3 pretrain "$work/runs/BL2/weights.safetensors" 4 60 --lr 2e-5
+echo "weights: $work/runs/{B,K,V,BL1,BL2,S,BL3}/weights.safetensors"

@@ -261,12 +261,14 @@ void attach_data_parallel(DataParallel& parallel, Trainer& trainer) {
 void reduce_step_result(DataParallel& parallel, StepResult& result) {
   const std::vector<double> mean =
       parallel.all_reduce_mean({result.loss, result.image_loss, result.video_loss,
-                                result.epe.value_or(0.0), result.confidence.value_or(0.0)});
+                                result.epe.value_or(0.0), result.confidence.value_or(0.0),
+                                result.keyframe_loss});
   result.loss = mean[0];
   result.image_loss = mean[1];
   result.video_loss = mean[2];
   if (result.epe) result.epe = mean[3];
   if (result.confidence) result.confidence = mean[4];
+  result.keyframe_loss = mean[5];
   result.pairs *= parallel.world_size();
 }
 

@@ -259,10 +259,9 @@ void attach_data_parallel(DataParallel& parallel, Trainer& trainer) {
 }
 
 void reduce_step_result(DataParallel& parallel, StepResult& result) {
-  const std::vector<double> mean =
-      parallel.all_reduce_mean({result.loss, result.image_loss, result.video_loss,
-                                result.epe.value_or(0.0), result.confidence.value_or(0.0),
-                                result.keyframe_loss});
+  const std::vector<double> mean = parallel.all_reduce_mean(
+      {result.loss, result.image_loss, result.video_loss, result.epe.value_or(0.0),
+       result.confidence.value_or(0.0), result.keyframe_loss});
   result.loss = mean[0];
   result.image_loss = mean[1];
   result.video_loss = mean[2];

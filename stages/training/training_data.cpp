@@ -166,46 +166,48 @@ BatchShard batch_shard(std::size_t per_process, int rank) {
   return {static_cast<std::size_t>(rank) * per_process, per_process};
 }
 
-std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
-                                     TrainingRng& rng, BatchShard shard,
-                                     const AugmentOptions& options) {
-  std::vector<TrainingPair> pairs;
-  if (shard.count == 0) return pairs;
+namespace {
+
+// The samples of `shard`, each made by draw(its own generator) from one batch key of `rng`.
+template <typename Draw>
+auto draw_shard(TrainingRng& rng, BatchShard shard, Draw draw) {
+  std::vector<decltype(draw(rng))> samples;
+  if (shard.count == 0) return samples;
   const uint64_t key = batch_key(rng);
   for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
     TrainingRng sample = sample_rng(key, j);
-    pairs.push_back(augment_pair(read_frame(dataset, sampler.labelled(sample)), sample, options));
+    samples.push_back(draw(sample));
   }
-  return pairs;
+  return samples;
+}
+
+}  // namespace
+
+std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,
+                                     TrainingRng& rng, BatchShard shard,
+                                     const AugmentOptions& options) {
+  return draw_shard(rng, shard, [&](TrainingRng& sample) {
+    return augment_pair(read_frame(dataset, sampler.labelled(sample)), sample, options);
+  });
 }
 
 std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sampler,
                                      TrainingRng& rng, BatchShard shard,
                                      const AugmentOptions& options) {
-  std::vector<TrainingClip> result;
-  if (shard.count == 0) return result;
-  const uint64_t key = batch_key(rng);
-  for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
-    TrainingRng sample = sample_rng(key, j);
-    result.push_back(augment_clip(read_clip(dataset, sampler.clip(sample)), sample, options));
-  }
-  return result;
+  return draw_shard(rng, shard, [&](TrainingRng& sample) {
+    return augment_clip(read_clip(dataset, sampler.clip(sample)), sample, options);
+  });
 }
 
 std::vector<TrainingClip> draw_keyframe_clips(Dataset& dataset, const TrainingSampler& sampler,
                                               TrainingRng& rng, BatchShard shard,
                                               const AugmentOptions& options) {
-  std::vector<TrainingClip> result;
-  if (shard.count == 0) return result;
-  const uint64_t key = batch_key(rng);
-  for (std::size_t j = shard.first; j < shard.first + shard.count; ++j) {
-    TrainingRng sample = sample_rng(key, j);
+  return draw_shard(rng, shard, [&](TrainingRng& sample) {
     const KeyframeClip drawn = sampler.keyframe_clip(sample);
     std::vector<StereoFrame> frames = read_clip(dataset, drawn.clip);
     if (drawn.reversed) std::reverse(frames.begin(), frames.end());
-    result.push_back(augment_clip(frames, sample, options));
-  }
-  return result;
+    return augment_clip(frames, sample, options);
+  });
 }
 
 std::vector<TrainingPair> draw_pairs(Dataset& dataset, const TrainingSampler& sampler,

@@ -3,14 +3,44 @@
 #include <ATen/autocast_mode.h>
 #include <torch/cuda.h>
 
+#include <fstream>
 #include <stdexcept>
 
 namespace tistsl::stages {
 
-Precision parse_precision(const std::string& name) {
+namespace {
+
+// The CPU's feature flags, each surrounded by spaces, or "" where /proc/cpuinfo is absent.
+std::string cpu_flags() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("flags", 0) == 0) return line.substr(line.find(':') + 1) + " ";
+  }
+  return "";
+}
+
+}  // namespace
+
+bool native_bf16(const torch::Device& device) {
+  if (device.is_cuda()) return true;
+  static const bool cpu = [] {
+    const std::string flags = cpu_flags();
+    return flags.find(" avx512_bf16 ") != std::string::npos ||
+           flags.find(" amx_bf16 ") != std::string::npos;
+  }();
+  return cpu;
+}
+
+Precision parse_precision(const std::string& name, const torch::Device& device) {
   if (name == "fp32") return Precision::kFloat32;
   if (name == "bf16") return Precision::kBFloat16;
-  throw std::invalid_argument("--precision must be fp32 or bf16, got '" + name + "'");
+  if (name == "auto") return native_bf16(device) ? Precision::kBFloat16 : Precision::kFloat32;
+  throw std::invalid_argument("--precision must be fp32, bf16 or auto, got '" + name + "'");
+}
+
+std::string precision_name(Precision precision) {
+  return precision == Precision::kBFloat16 ? "bf16" : "fp32";
 }
 
 PrecisionScope::PrecisionScope(Precision precision, const torch::Device& device)

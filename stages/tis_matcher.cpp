@@ -58,7 +58,9 @@ torch::Device parse_device(const std::string& name) {
 }
 
 TisMatcher::TisMatcher(const TisMatcherOptions& options)
-    : options_(options), device_(parse_device(options.device)) {
+    : options_(options),
+      device_(parse_device(options.device)),
+      precision_(parse_precision(options.precision, device_)) {
   if (options.iters < 1) {
     throw std::invalid_argument("--iters must be >= 1, got " + std::to_string(options.iters));
   }
@@ -87,6 +89,7 @@ cv::Mat TisMatcher::match(const cv::Mat& left_bgr, const cv::Mat& right_bgr) {
         std::to_string(right_bgr.rows));
   }
   c10::InferenceMode inference;
+  const PrecisionScope scope(precision_, device_);
   const Padder padder(left_bgr.rows, left_bgr.cols, 32);
   const torch::Tensor left = padder.pad(image_to_tensor(left_bgr).to(device_));
   const torch::Tensor right = padder.pad(image_to_tensor(right_bgr).to(device_));

@@ -8,15 +8,17 @@
 #include <string>
 
 #include "model/tis_stereo.h"
+#include "stages/precision.h"
 
 namespace tistsl::stages {
 
 struct TisMatcherOptions {
-  std::string weights;          // safetensors file; empty only with random_weights
-  bool random_weights = false;  // smoke runs without a checkpoint (output is meaningless)
-  std::string preset = "";      // architecture; empty = inferred from the weights file
-  int64_t iters = 12;           // GRU iterations at inference (paper: 12)
-  std::string device = "cpu";   // "cpu" or "cuda" / "cuda:N"
+  std::string weights;             // safetensors file; empty only with random_weights
+  bool random_weights = false;     // smoke runs without a checkpoint (output is meaningless)
+  std::string preset = "";         // architecture; empty = inferred from the weights file
+  int64_t iters = 12;              // GRU iterations at inference (paper: 12)
+  std::string device = "cpu";      // "cpu" or "cuda" / "cuda:N"
+  std::string precision = "fp32";  // fp32 | bf16 | auto (stages/precision.h)
 };
 
 // Validates options on construction (one-line std::invalid_argument / std::runtime_error naming
@@ -34,10 +36,12 @@ class TisMatcher {
   const std::string& weights_summary() const { return weights_summary_; }
   const model::TisOptions& model_options() const { return network_->options(); }
   const torch::Device& device() const { return device_; }
+  Precision precision() const { return precision_; }
 
  private:
   TisMatcherOptions options_;
   torch::Device device_;
+  Precision precision_;
   model::TisStereo network_{nullptr};
   std::string weights_summary_;
 };

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs every Debian package tistsl needs and builds it (Release, into build/).
+# Installs every Debian package tistsl needs and builds what `tistsl infer` runs: the tistsl binary
+# and the example plugin (Release, into build/). tools/run_tests.sh builds the tests on top.
 # Usage: tools/setup.sh            (as root, or with sudo available)
 # Env:   TISTSL_BUILD_DIR (default build), TISTSL_JOBS (default 2), TISTSL_SKIP_APT=1
 set -euo pipefail
@@ -31,4 +32,5 @@ fi
 
 build_dir="${TISTSL_BUILD_DIR:-build}"
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$build_dir" -j "${TISTSL_JOBS:-2}"
+# Only the binary and the plugin: the test binaries are half of the build and a first run needs none.
+cmake --build "$build_dir" -j "${TISTSL_JOBS:-2}" --target tistsl tistsl_temporal_median

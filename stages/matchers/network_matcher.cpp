@@ -21,7 +21,7 @@ class NetworkMatcher : public MatcherStage {
       : network_(std::move(network)),
         options_(options),
         device_(parse_device(options.device)),
-        precision_(parse_precision(options.precision)),
+        precision_(parse_precision(options.precision, device_)),
         summary_(std::move(summary)) {
     if (options.iters < 1) {
       throw std::invalid_argument("--iters must be >= 1, got " + std::to_string(options.iters));

@@ -17,7 +17,7 @@ struct NetworkMatcherOptions {
   std::string preset;              // architecture; empty = inferred from the weights file
   int64_t iters = 12;              // GRU iterations at inference (paper: 12)
   std::string device = "cpu";      // "cpu" | "cuda" | "cuda:N"
-  std::string precision = "fp32";  // fp32 | bf16
+  std::string precision = "fp32";  // fp32 | bf16 | auto (stages/precision.h)
   bool temporal = true;  // FVP: each frame fuses the states of the frame before; false = IP
 };
 

@@ -2,9 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "model/safetensors.h"
 #include "model/tis_stereo.h"
 #include "model/weights.h"
+#include "stages/image_tensor.h"
+#include "stages/matchers/network_matcher.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {
@@ -14,6 +18,22 @@ TEST(Precision, ParsesNamesAndRejectsOthers) {
   EXPECT_EQ(parse_precision("fp32"), Precision::kFloat32);
   EXPECT_EQ(parse_precision("bf16"), Precision::kBFloat16);
   EXPECT_THROW(parse_precision("fp16"), std::invalid_argument);
+  EXPECT_EQ(precision_name(Precision::kFloat32), "fp32");
+  EXPECT_EQ(precision_name(Precision::kBFloat16), "bf16");
+}
+
+// auto follows the hardware: bf16 on a GPU, on this CPU only with native bf16 instructions.
+TEST(Precision, AutoIsBf16WhereTheDeviceHasItNatively) {
+  EXPECT_EQ(parse_precision("auto", torch::kCPU),
+            native_bf16(torch::kCPU) ? Precision::kBFloat16 : Precision::kFloat32);
+  EXPECT_EQ(parse_precision("auto", torch::Device(torch::kCUDA)), Precision::kBFloat16);
+  EXPECT_TRUE(native_bf16(torch::Device(torch::kCUDA)));
+  try {
+    parse_precision("fp16");
+    FAIL() << "fp16 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "--precision must be fp32, bf16 or auto, got 'fp16'");
+  }
 }
 
 TEST(Precision, ScopeRestoresAutocastState) {
@@ -49,6 +69,32 @@ TEST(Precision, Bf16DisparityStaysCloseToFp32OnTheParityCases) {
     EXPECT_LT(mean, 0.1) << name;
     RecordProperty(name + "_bf16_mean_abs_px", std::to_string(mean));
   }
+}
+
+// The same bar on what `tistsl infer` runs by default: the embedded checkpoint streaming the
+// embedded sample in FVP at 12 iterations, bf16 against fp32, over its first four frames.
+TEST(Precision, Bf16DisparityStaysCloseToFp32OnTheEmbeddedSample) {
+  const std::string root = tistsl::testing::source_dir() + "/data/";
+  NetworkMatcherOptions options;
+  options.weights = root + "weights/tistsl_small_synthetic_int8.safetensors";
+  auto fp32 = create_network_matcher(options);
+  options.precision = "bf16";
+  auto bf16 = create_network_matcher(options);
+  double sum = 0.0;
+  const int frames = 4;
+  for (int i = 0; i < frames; ++i) {
+    StereoFrame frame;
+    frame.index = static_cast<std::size_t>(i);
+    frame.name = "frame_00000" + std::to_string(i);
+    frame.left = read_image(root + "sample_video/left/" + frame.name + ".png");
+    frame.right = read_image(root + "sample_video/right/" + frame.name + ".png");
+    const cv::Mat a = fp32->process(frame), b = bf16->process(frame);
+    const double mean = cv::norm(a, b, cv::NORM_L1) / static_cast<double>(a.total());
+    EXPECT_LT(mean, 0.1) << frame.name;
+    sum += mean;
+  }
+  RecordProperty("sample_bf16_mean_abs_px", std::to_string(sum / frames));
+  std::cout << "embedded sample: bf16 against fp32, mean |diff| " << sum / frames << " px\n";
 }
 
 }  // namespace

@@ -53,7 +53,7 @@ TEST(BenchModel, RejectsBadSizesAndModes) {
   EXPECT_NE(mode.output.find("--mode must be ip or fvp"), std::string::npos) << mode.output;
   const CommandResult precision = run_tistsl("bench model --precision fp16");
   EXPECT_NE(precision.status, 0);
-  EXPECT_NE(precision.output.find("--precision must be fp32 or bf16"), std::string::npos);
+  EXPECT_NE(precision.output.find("--precision must be fp32, bf16 or auto"), std::string::npos);
 }
 
 }  // namespace

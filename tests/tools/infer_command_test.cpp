@@ -186,6 +186,13 @@ TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
       << network.output;
   const nlohmann::json tis = read_json(out + "/tis/run.json");
   EXPECT_EQ(tis["matcher"]["name"], "tis") << tis.dump();
+  // --precision auto (the default) says what it chose and why, in the header and in run.json.
+  const bool bf16 = tis["matcher"]["precision"] == "bf16";
+  EXPECT_EQ(tis["matcher"]["precision_reason"],
+            bf16 ? "auto: this CPU has native bf16" : "auto: this CPU has no native bf16");
+  EXPECT_NE(network.output.find(std::string("precision: ") + (bf16 ? "bf16" : "fp32") + " (auto"),
+            std::string::npos)
+      << network.output;
   const CommandResult sgbm =
       run_tistsl("infer --matcher sgbm --no-video --threads 2 --out " + out + "/sgbm");
   ASSERT_EQ(sgbm.status, 0) << sgbm.output;

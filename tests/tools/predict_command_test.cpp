@@ -49,6 +49,15 @@ TEST(PredictCommand, MatchesTheOfficialCodeOnTheParityCase) {
   const double error = (disparity - fixture.at("test.iters4")).abs().max().item<double>();
   EXPECT_LE(error, 1e-3) << "max |diff| " << error << " px";
   EXPECT_EQ(cv::imread(scratch + "/disp.png").size(), cv::Size(128, 64));
+
+  // --precision bf16 stays within the 0.1 px bar of the official fp32 output (mean |diff|).
+  const CommandResult bf16 = run_tistsl(
+      "predict --weights " + dir + "weights.safetensors --left " + scratch + "/left.png --right " +
+      scratch + "/right.png --iters 4 --precision bf16 --out " + scratch + "/bf16.pfm --threads 2");
+  ASSERT_EQ(bf16.status, 0) << bf16.output;
+  EXPECT_NE(bf16.output.find("2 threads, bf16"), std::string::npos) << bf16.output;
+  const torch::Tensor low = stages::mat_to_disparity(stages::read_pfm(scratch + "/bf16.pfm"));
+  EXPECT_LT((low - fixture.at("test.iters4")).abs().mean().item<double>(), 0.1);
 }
 
 TEST(PredictCommand, PadsOddSizesAndCropsBack) {
@@ -88,6 +97,14 @@ TEST(PredictCommand, BadInputsGiveOneErrorLineAndNoOutput) {
       run_tistsl("predict --random-weights --mode fvp --left a --right b --out " + out);
   EXPECT_NE(bad_mode.status, 0);
   EXPECT_NE(bad_mode.output.find("--mode must be ip"), std::string::npos) << bad_mode.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+
+  const CommandResult bad_precision =
+      run_tistsl("predict --random-weights --precision fp16 --left a --right b --out " + out);
+  EXPECT_NE(bad_precision.status, 0);
+  EXPECT_NE(bad_precision.output.find("--precision must be fp32, bf16 or auto, got 'fp16'"),
+            std::string::npos)
+      << bad_precision.output;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

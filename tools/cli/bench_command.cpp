@@ -223,7 +223,7 @@ void add_options(CLI::App* c, const std::shared_ptr<BenchOptions>& o) {
   c->add_option("--preset", o->preset, "tis architecture (official|small)");
   c->add_option("--mode", o->mode, "ip | fvp")->capture_default_str();
   c->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
-  c->add_option("--precision", o->precision, "fp32 | bf16")->capture_default_str();
+  c->add_option("--precision", o->precision, "fp32 | bf16 | auto")->capture_default_str();
   c->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
   c->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   c->add_option("--frames", o->frames, "timed frames")->capture_default_str();

@@ -79,7 +79,7 @@ void run_bench_model(const BenchModelOptions& o) {
   validate(o);
   pipeline::ThreadBudget budget(o.threads);
   const torch::Device device = stages::parse_device(o.device);
-  const stages::Precision precision = stages::parse_precision(o.precision);
+  const stages::Precision precision = stages::parse_precision(o.precision, device);
   torch::manual_seed(0);
   model::TisStereo network(model::TisOptions::preset(o.preset));
   network->to(device);
@@ -124,7 +124,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"width", o.width},
                         {"iters", o.iters},
                         {"mode", o.mode},
-                        {"precision", o.precision},
+                        {"precision", stages::precision_name(precision)},
                         {"preset", o.preset},
                         {"device", o.device},
                         {"threads", budget.threads()},
@@ -160,7 +160,7 @@ void add_bench_model_command(CLI::App& bench) {
   command->add_option("--width", o->width, "input width (multiple of 32)")->capture_default_str();
   command->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
   command->add_option("--mode", o->mode, "ip | fvp (streaming)")->capture_default_str();
-  command->add_option("--precision", o->precision, "fp32 | bf16")->capture_default_str();
+  command->add_option("--precision", o->precision, "fp32 | bf16 | auto")->capture_default_str();
   command->add_option("--preset", o->preset, "official | small")->capture_default_str();
   command->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
   command->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();

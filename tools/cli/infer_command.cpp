@@ -18,6 +18,7 @@
 #include "stages/eval/disparity_metrics.h"
 #include "stages/io/binary_file.h"
 #include "stages/post/writers.h"
+#include "stages/precision.h"
 
 namespace tistsl::tools {
 
@@ -25,12 +26,23 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// --matcher auto without --weights: the embedded checkpoint when the source tree has it.
-InferOptions with_default_weights(InferOptions o) {
+// The options with their automatic values filled in: --matcher auto without --weights takes the
+// embedded checkpoint when the source tree has it, and --precision auto becomes bf16 where the
+// device computes bf16 natively, fp32 elsewhere (print_start and run.json say which and why).
+InferOptions with_defaults_resolved(InferOptions o) {
   std::error_code error;
   if (o.matcher == "auto" && o.weights.empty() && !o.random_weights &&
       fs::exists(embedded_weights_path(), error)) {
     o.weights = embedded_weights_path();
+  }
+  if (o.precision == "auto") {
+    const bool gpu = o.device.rfind("cuda", 0) == 0;
+    const stages::Precision precision =
+        stages::parse_precision("auto", gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
+    o.precision = stages::precision_name(precision);
+    o.precision_reason = precision == stages::Precision::kBFloat16
+                             ? (gpu ? "auto: a GPU" : "auto: this CPU has native bf16")
+                             : "auto: this CPU has no native bf16";
   }
   return o;
 }
@@ -168,6 +180,7 @@ nlohmann::json run_json(const InferOptions& o, const pipeline::InferencePlan& pl
             {"mode", plan.mode},
             {"iters", o.iters},
             {"precision", o.precision},
+            {"precision_reason", o.precision_reason.empty() ? "requested" : o.precision_reason},
             {"device", o.device},
             {"weights", o.weights},
             {"preset", o.preset}}},
@@ -190,13 +203,17 @@ void print_start(const InferOptions& o, const pipeline::InferencePlan& plan,
             << sequence.image_size().width << "x" << sequence.image_size().height
             << (sequence.geometry() ? ", calibrated" : ", no calibration: no depth") << ")\n"
             << "matcher: " << plan.matcher << " (" << matcher.summary() << "), mode " << plan.mode
-            << (o.matcher != "auto"         ? ""
-                : plan.matcher == "sgbm"    ? "; chosen because no --weights were given"
+            << (o.matcher != "auto"      ? ""
+                : plan.matcher == "sgbm" ? "; chosen because no --weights were given"
                 : o.weights == embedded_weights_path()
                     ? "; the embedded checkpoint (trained on synthetic video only), since no "
                       "--weights were given"
                     : "")
             << "\n";
+  if (plan.matcher != "sgbm") {
+    std::cout << "precision: " << o.precision << " ("
+              << (o.precision_reason.empty() ? "requested" : o.precision_reason) << ")\n";
+  }
 }
 
 void print_done(const InferOptions& o, const pipeline::RunReport& report,
@@ -227,7 +244,7 @@ void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
 
 void run_infer_on(const InferOptions& given, pipeline::StageRegistry& registry,
                   stages::StereoSequence& sequence, const std::string& input) {
-  const InferOptions o = with_default_weights(given);
+  const InferOptions o = with_defaults_resolved(given);
   pipeline::ThreadBudget budget(o.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
   pipeline::InferencePlan plan = make_plan(o);
@@ -261,14 +278,18 @@ void add_infer_command(CLI::App& app, pipeline::StageRegistry& registry) {
   c->add_option("input", o->input, "video directory or dataset root (default: the sample)");
   c->add_option("--out", o->out, "run directory")->capture_default_str();
   c->add_option("--source", o->source, "source stage (see `tistsl stages`)")->capture_default_str();
-  c->add_option("--matcher", o->matcher, "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded checkpoint, else sgbm")
+  c->add_option("--matcher", o->matcher,
+                "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded checkpoint, "
+                "else sgbm")
       ->capture_default_str();
   c->add_option("--weights", o->weights, "safetensors checkpoint (tis)");
   c->add_flag("--random-weights", o->random_weights, "tis with seeded random weights (smoke run)");
   c->add_option("--preset", o->preset, "tis architecture (official|small); default: from weights");
   c->add_option("--mode", o->mode, "ip | fvp | bidirectional")->capture_default_str();
   c->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
-  c->add_option("--precision", o->precision, "fp32 | bf16")->capture_default_str();
+  c->add_option("--precision", o->precision,
+                "fp32 | bf16 | auto (bf16 where the device has it natively)")
+      ->capture_default_str();
   c->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
   c->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   c->add_option("--plugin", o->plugins, "stage plugin (shared library); repeatable");

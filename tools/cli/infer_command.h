@@ -32,8 +32,9 @@ struct InferOptions {
   std::string preset;                   // tis architecture; default: read from the weights
   std::string mode = "fvp";             // ip | fvp | bidirectional
   int64_t iters = 12;                   // GRU iterations (paper: 12 at inference)
-  std::string precision = "fp32";       // fp32 | bf16
+  std::string precision = "auto";       // fp32 | bf16 | auto: bf16 where the device has it natively
   std::string device = "cpu";           // cpu | cuda | cuda:N
+  std::string precision_reason;         // filled by run_infer: why auto chose what it chose
   int threads = 0;                      // 0 = every core
   std::vector<std::string> plugins;     // shared libraries loaded before stages are resolved
   std::vector<std::string> transforms;  // frame transform stages, in order

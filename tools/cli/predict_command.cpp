@@ -35,8 +35,8 @@ void run_predict(const PredictOptions& options) {
   validate(options);
   pipeline::ThreadBudget budget(options.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
-  stages::TisMatcher matcher(
-      {options.weights, options.random_weights, options.preset, options.iters, options.device});
+  stages::TisMatcher matcher({options.weights, options.random_weights, options.preset,
+                              options.iters, options.device, options.precision});
   const cv::Mat left = stages::read_image(options.left);
   const cv::Mat right = stages::read_image(options.right);
   const auto start = std::chrono::steady_clock::now();
@@ -52,7 +52,8 @@ void run_predict(const PredictOptions& options) {
   }
   std::cout << "disparity " << disparity.cols << "x" << disparity.rows << " written to "
             << options.out << " (" << options.iters << " iterations, " << seconds << " s, "
-            << budget.threads() << " threads; " << matcher.weights_summary() << ")\n";
+            << budget.threads() << " threads, " << stages::precision_name(matcher.precision())
+            << "; " << matcher.weights_summary() << ")\n";
 }
 
 void add_predict_command(CLI::App& app) {
@@ -73,6 +74,10 @@ void add_predict_command(CLI::App& app) {
   command->add_option("--out", options->out, "output disparity (PFM, pixels)")->required();
   command->add_option("--png", options->png, "optional colourised disparity PNG");
   command->add_option("--device", options->device, "cpu | cuda | cuda:N")->capture_default_str();
+  command
+      ->add_option("--precision", options->precision,
+                   "fp32 | bf16 | auto (bf16 where the device has it natively)")
+      ->capture_default_str();
   command->add_option("--threads", options->threads, "threads (0 = all cores)")
       ->capture_default_str();
   command->callback([options] { run_predict(*options); });

@@ -18,7 +18,8 @@ struct PredictOptions {
   std::string out;              // PFM path of the left disparity, pixels
   std::string png;              // optional colourised disparity
   std::string device = "cpu";
-  int threads = 0;  // 0 = every core
+  std::string precision = "fp32";  // fp32 | bf16 | auto; fp32 keeps parity with the official code
+  int threads = 0;                 // 0 = every core
 };
 
 // Registers the subcommand on `app`; its callback runs run_predict.

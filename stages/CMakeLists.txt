@@ -79,10 +79,10 @@ find_package(Boost REQUIRED)
 target_link_libraries(tistsl_data PRIVATE Boost::headers)
 
 add_library(tistsl_stages
-  image_tensor.cpp
-  tis_matcher.cpp
-  precision.cpp
-  profiling/op_profiler.cpp
+  network/image_tensor.cpp
+  network/network_loading.cpp
+  network/precision.cpp
+  network/op_profiler.cpp
   matchers/network_matcher.cpp
   # training/: the trainer, its losses, checkpoints and the run loop
   training/training_losses.cpp

@@ -4,11 +4,10 @@
 
 #include <stdexcept>
 
-#include "model/weights.h"
-#include "stages/image_tensor.h"
 #include "stages/matchers/network_matcher_model.h"
-#include "stages/precision.h"
-#include "stages/tis_matcher.h"
+#include "stages/network/image_tensor.h"
+#include "stages/network/network_loading.h"
+#include "stages/network/precision.h"
 
 namespace tistsl::stages {
 
@@ -87,20 +86,14 @@ std::unique_ptr<MatcherStage> create_network_matcher(model::TisStereo network,
 }
 
 std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& o) {
-  parse_device(o.device);  // fail before loading anything
-  parse_precision(o.precision);
+  const torch::Device device = parse_device(o.device);  // fail before loading anything
+  parse_precision(o.precision, device);
   if (o.weights.empty() && !o.random_weights) {
     throw std::invalid_argument("no weights given: pass --weights FILE (or --random-weights)");
   }
-  const model::TisOptions architecture = !o.preset.empty()   ? model::TisOptions::preset(o.preset)
-                                         : o.weights.empty() ? model::TisOptions::official()
-                                                             : options_from_weights(o.weights);
-  model::TisStereo network(architecture);
-  const std::string summary = o.weights.empty()
-                                  ? "random weights (seeded): the output is not a real disparity"
-                                  : model::load_weights(*network, o.weights).summary;
-  network->to(parse_device(o.device));
-  return create_network_matcher(std::move(network), o, summary);
+  LoadedNetwork loaded = o.weights.empty() ? random_network(o.preset, device)
+                                           : load_network(o.weights, o.preset, device);
+  return create_network_matcher(std::move(loaded.network), o, loaded.summary);
 }
 
 }  // namespace tistsl::stages

@@ -17,7 +17,7 @@ struct NetworkMatcherOptions {
   std::string preset;              // architecture; empty = inferred from the weights file
   int64_t iters = 12;              // GRU iterations at inference (paper: 12)
   std::string device = "cpu";      // "cpu" | "cuda" | "cuda:N"
-  std::string precision = "fp32";  // fp32 | bf16 | auto (stages/precision.h)
+  std::string precision = "fp32";  // fp32 | bf16 | auto (stages/network/precision.h)
   bool temporal = true;  // FVP: each frame fuses the states of the frame before; false = IP
 };
 
@@ -30,7 +30,7 @@ NetworkMatcherOptions network_matcher_options_from(const StageOptions& options);
 // instance runs one frame at a time and, temporal, carries the frame's TemporalState to the
 // next. process() pads as the official evaluation does (replicate to a multiple of 32), runs
 // under torch::InferenceMode at the chosen precision and crops back; reset() and begin() drop the
-// state. Throws as stages::TisMatcher does for bad options or weights.
+// state. Throws std::invalid_argument for bad options and as load_network does for bad weights.
 std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& options);
 
 }  // namespace tistsl::stages

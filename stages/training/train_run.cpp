@@ -10,7 +10,7 @@
 
 #include "model/weights.h"
 #include "stages/io/binary_file.h"
-#include "stages/tis_matcher.h"
+#include "stages/network/network_loading.h"
 #include "stages/training/checkpoint.h"
 #include "stages/training/data_parallel.h"
 #include "stages/training/trainer.h"

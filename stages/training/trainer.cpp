@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "model/ema.h"
-#include "stages/image_tensor.h"
+#include "stages/network/image_tensor.h"
 #include "stages/training/training_losses.h"
 
 namespace tistsl::stages {

@@ -4,8 +4,8 @@
 #include <gtest/gtest.h>
 
 #include "pipeline/inference_graph.h"
-#include "stages/image_tensor.h"
 #include "stages/matchers/network_matcher_model.h"
+#include "stages/network/image_tensor.h"
 #include "tests/pipeline/graph_test_stages.h"
 
 namespace tistsl::pipeline {

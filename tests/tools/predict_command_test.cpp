@@ -9,8 +9,8 @@
 #include <string>
 
 #include "model/safetensors.h"
-#include "stages/image_tensor.h"
 #include "stages/io/pfm.h"
+#include "stages/network/image_tensor.h"
 #include "tests/test_paths.h"
 #include "tests/tools/tistsl_process.h"
 

@@ -9,9 +9,9 @@
 
 #include "model/tis_stereo.h"
 #include "pipeline/thread_budget.h"
-#include "stages/precision.h"
-#include "stages/profiling/op_profiler.h"
-#include "stages/tis_matcher.h"
+#include "stages/network/network_loading.h"
+#include "stages/network/op_profiler.h"
+#include "stages/network/precision.h"
 
 namespace tistsl::tools {
 

@@ -17,8 +17,8 @@
 #include "pipeline/thread_budget.h"
 #include "stages/eval/disparity_metrics.h"
 #include "stages/io/binary_file.h"
+#include "stages/network/precision.h"
 #include "stages/post/writers.h"
-#include "stages/precision.h"
 
 namespace tistsl::tools {
 

@@ -7,10 +7,12 @@
 #include <stdexcept>
 
 #include "pipeline/thread_budget.h"
-#include "stages/image_tensor.h"
 #include "stages/io/disparity_color.h"
 #include "stages/io/pfm.h"
-#include "stages/tis_matcher.h"
+#include "stages/matchers/network_matcher.h"
+#include "stages/network/image_tensor.h"
+#include "stages/network/network_loading.h"
+#include "stages/network/precision.h"
 
 namespace tistsl::tools {
 
@@ -35,14 +37,32 @@ void run_predict(const PredictOptions& options) {
   validate(options);
   pipeline::ThreadBudget budget(options.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
-  stages::TisMatcher matcher({options.weights, options.random_weights, options.preset,
-                              options.iters, options.device, options.precision});
-  const cv::Mat left = stages::read_image(options.left);
-  const cv::Mat right = stages::read_image(options.right);
+  stages::NetworkMatcherOptions network;
+  network.weights = options.weights;
+  network.random_weights = options.random_weights;
+  network.preset = options.preset;
+  network.iters = options.iters;
+  network.device = options.device;
+  network.precision = options.precision;
+  network.temporal = false;
+  const std::unique_ptr<stages::MatcherStage> matcher = stages::create_network_matcher(network);
+  stages::StereoFrame pair;
+  pair.name = options.left;
+  pair.left = stages::read_image(options.left);
+  pair.right = stages::read_image(options.right);
+  if (pair.left.size() != pair.right.size()) {
+    throw std::invalid_argument("'" + options.left + "' and '" + options.right +
+                                "' differ in size: " + std::to_string(pair.left.cols) + "x" +
+                                std::to_string(pair.left.rows) + " vs " +
+                                std::to_string(pair.right.cols) + "x" +
+                                std::to_string(pair.right.rows));
+  }
   const auto start = std::chrono::steady_clock::now();
-  const cv::Mat disparity = matcher.match(left, right);
+  const cv::Mat disparity = matcher->process(pair);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string precision = stages::precision_name(
+      stages::parse_precision(network.precision, stages::parse_device(network.device)));
   ensure_parent_directory(options.out);
   stages::write_pfm(options.out, disparity);
   if (!options.png.empty()) {
@@ -52,8 +72,7 @@ void run_predict(const PredictOptions& options) {
   }
   std::cout << "disparity " << disparity.cols << "x" << disparity.rows << " written to "
             << options.out << " (" << options.iters << " iterations, " << seconds << " s, "
-            << budget.threads() << " threads, " << stages::precision_name(matcher.precision())
-            << "; " << matcher.weights_summary() << ")\n";
+            << budget.threads() << " threads, " << precision << "; " << matcher->summary() << ")\n";
 }
 
 void add_predict_command(CLI::App& app) {

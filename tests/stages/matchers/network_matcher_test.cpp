@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "stages/image_tensor.h"
 #include "stages/matchers/network_matcher_model.h"
+#include "stages/network/image_tensor.h"
 
 namespace tistsl::stages {
 namespace {

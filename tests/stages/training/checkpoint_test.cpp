@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "model/weights.h"
-#include "stages/tis_matcher.h"
+#include "stages/network/network_loading.h"
 #include "stages/training/training_rng.h"
 #include "tests/stages/training/training_fixtures.h"
 #include "tests/test_paths.h"
@@ -124,9 +124,8 @@ TEST(Checkpoint, ExportedWeightsLoadForInference) {
   const auto b = model::named_state(*trainer.teacher());
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i].second, b[i].second));
-  TisMatcherOptions matcher;
-  matcher.weights = path;
-  EXPECT_NO_THROW(TisMatcher{matcher});
+  const LoadedNetwork network = load_network(path, "", torch::kCPU);
+  EXPECT_NE(network.summary.find(path), std::string::npos) << network.summary;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-#include "stages/image_tensor.h"
+#include "stages/network/image_tensor.h"
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>

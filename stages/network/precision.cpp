@@ -1,4 +1,4 @@
-#include "stages/precision.h"
+#include "stages/network/precision.h"
 
 #include <ATen/autocast_mode.h>
 #include <torch/cuda.h>

@@ -1,4 +1,4 @@
-#include "stages/precision.h"
+#include "stages/network/precision.h"
 
 #include <gtest/gtest.h>
 
@@ -7,8 +7,8 @@
 #include "model/safetensors.h"
 #include "model/tis_stereo.h"
 #include "model/weights.h"
-#include "stages/image_tensor.h"
 #include "stages/matchers/network_matcher.h"
+#include "stages/network/image_tensor.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {

@@ -1,4 +1,4 @@
-#include "stages/profiling/op_profiler.h"
+#include "stages/network/op_profiler.h"
 
 #include <ATen/record_function.h>
 #include <torch/torch.h>

@@ -1,0 +1,86 @@
+#include "stages/network/network_loading.h"
+
+#include <stdexcept>
+
+#include "model/weight_storage.h"
+#include "model/weights.h"
+
+namespace tistsl::stages {
+
+namespace {
+
+int64_t rows_of(const model::SafetensorsFile& file, const std::string& key,
+                const std::string& path) {
+  const auto it = file.tensors.find(key);
+  if (it == file.tensors.end()) {
+    throw std::runtime_error("weights '" + path + "': not a TiS-TSL / IGEV-Stereo file (no " + key +
+                             ")");
+  }
+  return it->second.size(0);
+}
+
+int64_t metadata_int(const model::SafetensorsFile& file, const std::string& key, int64_t fallback) {
+  const auto it = file.metadata.find(key);
+  return it == file.metadata.end() ? fallback : std::stoll(it->second);
+}
+
+}  // namespace
+
+model::TisOptions options_from_weights(const model::SafetensorsFile& file,
+                                       const std::string& path) {
+  model::TisOptions options;
+  options.hidden_dims = {rows_of(file, "cnet.outputs16.0.weight", path),
+                         rows_of(file, "cnet.outputs08.0.1.weight", path),
+                         rows_of(file, "cnet.outputs04.0.1.weight", path)};
+  options.n_gru_layers = 0;
+  while (
+      file.tensors.count("context_zqr_convs." + std::to_string(options.n_gru_layers) + ".weight")) {
+    ++options.n_gru_layers;
+  }
+  options.max_disp = metadata_int(file, "max_disp", options.max_disp);
+  options.corr_levels = metadata_int(file, "corr_levels", options.corr_levels);
+  options.corr_radius = metadata_int(file, "corr_radius", options.corr_radius);
+  options.validate();
+  return options;
+}
+
+model::TisOptions options_from_weights(const std::string& path) {
+  return options_from_weights(model::read_safetensors(path), path);
+}
+
+torch::Device parse_device(const std::string& name) {
+  if (name == "cpu") return torch::kCPU;
+  if (name.rfind("cuda", 0) == 0) {
+    if (!torch::cuda::is_available()) {
+      throw std::invalid_argument("--device " + name +
+                                  ": this LibTorch build has no CUDA or no GPU is visible");
+    }
+    return torch::Device(name);
+  }
+  throw std::invalid_argument("--device must be cpu, cuda or cuda:N, got '" + name + "'");
+}
+
+LoadedNetwork load_network(const std::string& path, const std::string& preset,
+                           const torch::Device& device) {
+  const model::SafetensorsFile file = model::read_safetensors(path);
+  LoadedNetwork loaded;
+  loaded.network = model::TisStereo(preset.empty() ? options_from_weights(file, path)
+                                                   : model::TisOptions::preset(preset));
+  loaded.summary =
+      model::load_state(*loaded.network, model::decode_weights(file.tensors, path), path).summary;
+  loaded.network->to(device);
+  loaded.network->eval();
+  return loaded;
+}
+
+LoadedNetwork random_network(const std::string& preset, const torch::Device& device) {
+  LoadedNetwork loaded;
+  loaded.network = model::TisStereo(preset.empty() ? model::TisOptions::official()
+                                                   : model::TisOptions::preset(preset));
+  loaded.summary = "random weights (seeded): the output is not a real disparity";
+  loaded.network->to(device);
+  loaded.network->eval();
+  return loaded;
+}
+
+}  // namespace tistsl::stages

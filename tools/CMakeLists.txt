@@ -3,6 +3,7 @@ add_library(tistsl_cli
   cli/predict_command.cpp
   cli/bench_model.cpp
   cli/synth_command.cpp
+  cli/matcher_flags.cpp
   cli/infer_command.cpp
   cli/stages_command.cpp
   cli/bench_command.cpp

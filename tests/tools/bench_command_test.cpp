@@ -24,7 +24,9 @@ TEST(BenchCommand, ReportsPerStageLatencyFpsAndPeakMemoryAsJson) {
   EXPECT_EQ(j.at("height"), 64);
   EXPECT_EQ(j.at("threads"), 2);
   EXPECT_EQ(j.at("frames"), 3);
-  EXPECT_EQ(j.at("precision"), "fp32");
+  // --precision auto, as in infer: resolved to fp32 or bf16, and the reason given.
+  EXPECT_TRUE(j.at("precision") == "fp32" || j.at("precision") == "bf16") << j.at("precision");
+  EXPECT_EQ(j.at("precision_reason").get<std::string>().rfind("auto: ", 0), 0u);
   EXPECT_GT(j.at("matcher_only").at("fps").get<double>(), 0.0);
   EXPECT_GE(j.at("matcher_only").at("p90_s").get<double>(),
             j.at("matcher_only").at("median_s").get<double>());

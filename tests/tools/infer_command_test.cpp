@@ -141,10 +141,11 @@ void expect_errors(const std::vector<std::pair<std::string, std::string>>& cases
 
 TEST(InferCommand, BadInputsPrintOneErrorLine) {
   const std::string video = synthetic_directory("infer_errors", 64, 64, 2);
-  expect_errors({{"infer /nonexistent/video", "'/nonexistent/video'"},
-                 {"infer " + video + " --matcher raft", "unknown matcher 'raft'"},
-                 {"infer " + video + " --matcher tis", "no weights given"}},
-                tistsl::testing::scratch_dir("infer_errors"));
+  expect_errors(
+      {{"infer /nonexistent/video", "'/nonexistent/video'"},
+       {"infer " + video + " --matcher raft", "unknown matcher 'raft'"},
+       {"infer " + video + " --weights /nonexistent/w.safetensors", "/nonexistent/w.safetensors"}},
+      tistsl::testing::scratch_dir("infer_errors"));
 }
 
 TEST(InferCommand, BadOptionsPrintOneErrorLine) {
@@ -200,6 +201,31 @@ TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
   const double sgbm_epe = read_json(out + "/sgbm/run.json")["ground_truth"]["epe_px"].get<double>();
   std::cout << "sample EPE: embedded checkpoint " << tis_epe << " px, SGBM " << sgbm_epe << " px\n";
   EXPECT_LT(tis_epe, sgbm_epe);
+}
+
+// One rule for every command with matcher flags (tools/cli/matcher_flags.h): no --weights means
+// the embedded checkpoint, for --matcher tis as for auto, in infer and in bench alike.
+TEST(InferCommand, MatcherTisWithoutWeightsRunsTheEmbeddedCheckpointAsBenchDoes) {
+  const std::string weights =
+      tistsl::testing::source_dir() + "/data/weights/tistsl_small_synthetic_int8.safetensors";
+  const std::string video = synthetic_directory("infer_tis_embedded", 64, 64, 2);
+  const std::string out = tistsl::testing::scratch_dir("infer_tis_embedded_out");
+  const CommandResult infer = run_tistsl("infer " + video + " --matcher tis --iters 1 --no-vis " +
+                                         "--no-video --threads 2 --out " + out);
+  ASSERT_EQ(infer.status, 0) << infer.output;
+  EXPECT_NE(infer.output.find("the embedded checkpoint"), std::string::npos) << infer.output;
+  const nlohmann::json run = read_json(out + "/run.json");
+  EXPECT_EQ(run["matcher"]["name"], "tis");
+  EXPECT_EQ(run["matcher"]["weights"], weights);
+
+  const CommandResult bench = run_tistsl(
+      "bench " + video + " --iters 1 --frames 1 --warmup 0 " + "--threads 2 --json", false);
+  ASSERT_EQ(bench.status, 0) << bench.output;
+  const nlohmann::json j = nlohmann::json::parse(bench.output);
+  EXPECT_EQ(j["matcher"], "tis");
+  EXPECT_EQ(j["weights"], weights);
+  EXPECT_EQ(j["precision"], run["matcher"]["precision"]);
+  EXPECT_EQ(j["summary"], run["matcher"]["summary"]);
 }
 
 }  // namespace

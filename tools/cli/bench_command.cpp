@@ -58,24 +58,16 @@ double peak_rss_mb() {
 }
 
 pipeline::InferencePlan make_plan(const BenchOptions& o, const std::string& out) {
-  if (o.mode != "ip" && o.mode != "fvp") {
+  if (o.network.mode != "ip" && o.network.mode != "fvp") {
     throw std::invalid_argument("bench --mode must be ip or fvp (the online graph), got '" +
-                                o.mode + "'");
+                                o.network.mode + "'");
   }
   if (o.frames < 1) throw std::invalid_argument("--frames must be >= 1, got 0");
   pipeline::InferencePlan plan;
-  plan.matcher = o.matcher != "auto"                        ? o.matcher
-                 : (!o.weights.empty() || o.random_weights) ? "tis"
-                                                            : "sgbm";
-  plan.mode = o.mode;
-  plan.options = stages::StageOptions{{"out", out},
-                                      {"weights", o.weights},
-                                      {"random_weights", o.random_weights ? "true" : "false"},
-                                      {"preset", o.preset},
-                                      {"iters", std::to_string(o.iters)},
-                                      {"precision", o.precision},
-                                      {"device", o.device},
-                                      {"mode", o.mode}};
+  plan.matcher = o.network.matcher;
+  plan.mode = o.network.mode;
+  plan.options = matcher_stage_options(o.network);
+  plan.options.set("out", out);
   for (const std::string& setting : o.settings) {
     const auto equals = setting.find('=');
     if (equals == std::string::npos || equals == 0) {
@@ -124,10 +116,12 @@ nlohmann::json bench_json(const BenchOptions& o, const std::string& input,
       {"height", sequence.image_size().height},
       {"matcher", matcher_name},
       {"summary", matcher.summary()},
-      {"mode", matcher.temporal() ? o.mode : "ip"},
-      {"iters", o.iters},
-      {"precision", o.precision},
-      {"device", o.device},
+      {"mode", matcher.temporal() ? o.network.mode : "ip"},
+      {"iters", o.network.iters},
+      {"precision", o.network.precision},
+      {"precision_reason", o.network.precision_reason},
+      {"weights", o.network.weights},
+      {"device", o.network.device},
       {"threads", threads},
       {"frames", report.frames},
       {"warmup", o.warmup},
@@ -177,7 +171,9 @@ std::string default_bench_input() {
   return "";
 }
 
-void run_bench(const BenchOptions& o, pipeline::StageRegistry& registry) {
+void run_bench(const BenchOptions& given, pipeline::StageRegistry& registry) {
+  BenchOptions o = given;
+  o.network = resolve_matcher_flags(given.network);
   for (const std::string& plugin : o.plugins) pipeline::load_plugin(registry, plugin);
   pipeline::ThreadBudget budget(o.threads);
   torch::manual_seed(0);
@@ -216,15 +212,7 @@ namespace {
 void add_options(CLI::App* c, const std::shared_ptr<BenchOptions>& o) {
   c->add_option("input", o->input, "video directory (default: the real video, else synthetic)");
   c->add_option("--source", o->source, "source stage")->capture_default_str();
-  c->add_option("--matcher", o->matcher, "tis | sgbm | plugin; auto: tis with weights")
-      ->capture_default_str();
-  c->add_option("--weights", o->weights, "safetensors checkpoint (tis)");
-  c->add_flag("--random-weights", o->random_weights, "tis with seeded random weights");
-  c->add_option("--preset", o->preset, "tis architecture (official|small)");
-  c->add_option("--mode", o->mode, "ip | fvp")->capture_default_str();
-  c->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
-  c->add_option("--precision", o->precision, "fp32 | bf16 | auto")->capture_default_str();
-  c->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
+  add_matcher_flags(c, o->network, {true, "ip | fvp"});
   c->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   c->add_option("--frames", o->frames, "timed frames")->capture_default_str();
   c->add_option("--warmup", o->warmup, "untimed matcher calls first")->capture_default_str();

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pipeline/stage_registry.h"
+#include "tools/cli/matcher_flags.h"
 
 namespace tistsl::tools {
 
@@ -18,14 +19,7 @@ struct BenchOptions {
   std::string
       input;  // video directory; default: ../shared/data/real_video_1280x720, else synthetic
   std::string source = "directory";  // source stage (synthetic when no input is found)
-  std::string matcher = "auto";      // tis | sgbm | plugin; auto: tis with weights, else sgbm
-  std::string weights;               // safetensors checkpoint (tis)
-  bool random_weights = false;       // tis with seeded random weights
-  std::string preset;                // tis architecture; default: read from the weights
-  std::string mode = "fvp";          // ip | fvp
-  int64_t iters = 12;                // GRU iterations
-  std::string precision = "fp32";    // fp32 | bf16
-  std::string device = "cpu";        // cpu | cuda | cuda:N
+  MatcherFlags network;              // matcher, weights, mode (ip | fvp), iters, precision, device
   int threads = 0;                   // 0 = every core
   std::size_t frames = 3;            // timed frames, from the first
   std::size_t warmup = 2;  // untimed matcher calls first (2: FVP also warms its fused path)

@@ -26,51 +26,27 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The options with their automatic values filled in: --matcher auto without --weights takes the
-// embedded checkpoint when the source tree has it, and --precision auto becomes bf16 where the
-// device computes bf16 natively, fp32 elsewhere (print_start and run.json say which and why).
+// The options with their automatic values filled in (matcher_flags.h).
 InferOptions with_defaults_resolved(InferOptions o) {
-  std::error_code error;
-  if (o.matcher == "auto" && o.weights.empty() && !o.random_weights &&
-      fs::exists(embedded_weights_path(), error)) {
-    o.weights = embedded_weights_path();
-  }
-  if (o.precision == "auto") {
-    const bool gpu = o.device.rfind("cuda", 0) == 0;
-    const stages::Precision precision =
-        stages::parse_precision("auto", gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
-    o.precision = stages::precision_name(precision);
-    o.precision_reason = precision == stages::Precision::kBFloat16
-                             ? (gpu ? "auto: a GPU" : "auto: this CPU has native bf16")
-                             : "auto: this CPU has no native bf16";
-  }
+  o.network = resolve_matcher_flags(o.network);
   return o;
 }
 
-std::string resolve_matcher(const InferOptions& o) {
-  if (o.matcher != "auto") return o.matcher;
-  return (!o.weights.empty() || o.random_weights) ? "tis" : "sgbm";
-}
-
 stages::StageOptions stage_options(const InferOptions& o) {
-  stages::StageOptions s{{"out", o.out},
-                         {"weights", o.weights},
-                         {"random_weights", o.random_weights ? "true" : "false"},
-                         {"preset", o.preset},
-                         {"iters", std::to_string(o.iters)},
-                         {"precision", o.precision},
-                         {"device", o.device},
-                         {"mode", o.mode},
-                         {"first", std::to_string(o.first)},
-                         {"last", std::to_string(o.last)},
-                         {"stride", std::to_string(o.stride)},
-                         {"layout", o.layout},
-                         {"calibration", o.calibration},
-                         {"rectify", o.no_rectify ? "false" : "true"},
-                         {"png16", o.png16 ? "true" : "false"},
-                         {"fps", std::to_string(o.fps)},
-                         {"stcfm.eps", std::to_string(o.eps)},
-                         {"stcfm.tau", std::to_string(o.tau)}};
+  stages::StageOptions s = matcher_stage_options(o.network);
+  const std::pair<const char*, std::string> input_and_output[] = {
+      {"out", o.out},
+      {"first", std::to_string(o.first)},
+      {"last", std::to_string(o.last)},
+      {"stride", std::to_string(o.stride)},
+      {"layout", o.layout},
+      {"calibration", o.calibration},
+      {"rectify", o.no_rectify ? "false" : "true"},
+      {"png16", o.png16 ? "true" : "false"},
+      {"fps", std::to_string(o.fps)},
+      {"stcfm.eps", std::to_string(o.eps)},
+      {"stcfm.tau", std::to_string(o.tau)}};
+  for (const auto& [key, value] : input_and_output) s.set(key, value);
   for (const std::string& setting : o.settings) {
     const auto equals = setting.find('=');
     if (equals == std::string::npos || equals == 0) {
@@ -83,8 +59,8 @@ stages::StageOptions stage_options(const InferOptions& o) {
 
 pipeline::InferencePlan make_plan(const InferOptions& o) {
   pipeline::InferencePlan plan;
-  plan.matcher = resolve_matcher(o);
-  plan.mode = o.mode;
+  plan.matcher = o.network.matcher;
+  plan.mode = o.network.mode;
   plan.transforms = o.transforms;
   plan.post = o.post;
   plan.vis_frames = !o.no_vis;
@@ -95,8 +71,9 @@ pipeline::InferencePlan make_plan(const InferOptions& o) {
   plan.progress_out = &std::cerr;
   plan.options = stage_options(o);
   plan.graph.window = o.window;
-  plan.graph.max_in_flight =
-      o.max_in_flight > 0 ? o.max_in_flight : (o.mode == "bidirectional" ? 2 * o.window : 4);
+  plan.graph.max_in_flight = o.max_in_flight > 0
+                                 ? o.max_in_flight
+                                 : (o.network.mode == "bidirectional" ? 2 * o.window : 4);
   plan.graph.st_cfm = stages::st_cfm_options_from(plan.options);
   return plan;
 }
@@ -178,12 +155,12 @@ nlohmann::json run_json(const InferOptions& o, const pipeline::InferencePlan& pl
            {{"name", plan.matcher},
             {"summary", stages.matcher.stage->summary()},
             {"mode", plan.mode},
-            {"iters", o.iters},
-            {"precision", o.precision},
-            {"precision_reason", o.precision_reason.empty() ? "requested" : o.precision_reason},
-            {"device", o.device},
-            {"weights", o.weights},
-            {"preset", o.preset}}},
+            {"iters", o.network.iters},
+            {"precision", o.network.precision},
+            {"precision_reason", o.network.precision_reason},
+            {"device", o.network.device},
+            {"weights", o.network.weights},
+            {"preset", o.network.preset}}},
           {"stages", {{"transforms", plan.transforms}, {"post", post}, {"sinks", sinks}}},
           {"graph",
            {{"max_in_flight", plan.graph.max_in_flight},
@@ -196,23 +173,23 @@ nlohmann::json run_json(const InferOptions& o, const pipeline::InferencePlan& pl
           {"timings", pipeline::report_json(report)}};
 }
 
-void print_start(const InferOptions& o, const pipeline::InferencePlan& plan,
-                 const std::string& input, stages::StereoSequence& sequence,
-                 const stages::MatcherStage& matcher) {
+void print_start(const InferOptions& given, const InferOptions& o,
+                 const pipeline::InferencePlan& plan, const std::string& input,
+                 stages::StereoSequence& sequence, const stages::MatcherStage& matcher) {
   std::cout << "input: " << input << " (" << sequence.size() << " frames, "
             << sequence.image_size().width << "x" << sequence.image_size().height
             << (sequence.geometry() ? ", calibrated" : ", no calibration: no depth") << ")\n"
             << "matcher: " << plan.matcher << " (" << matcher.summary() << "), mode " << plan.mode
-            << (o.matcher != "auto"      ? ""
-                : plan.matcher == "sgbm" ? "; chosen because no --weights were given"
-                : o.weights == embedded_weights_path()
+            << (o.network.embedded_weights
                     ? "; the embedded checkpoint (trained on synthetic video only), since no "
                       "--weights were given"
+                : given.network.matcher == "auto" && plan.matcher == "sgbm"
+                    ? "; chosen because no --weights were given"
                     : "")
             << "\n";
   if (plan.matcher != "sgbm") {
-    std::cout << "precision: " << o.precision << " ("
-              << (o.precision_reason.empty() ? "requested" : o.precision_reason) << ")\n";
+    std::cout << "precision: " << o.network.precision << " (" << o.network.precision_reason
+              << ")\n";
   }
 }
 
@@ -230,10 +207,6 @@ void print_done(const InferOptions& o, const pipeline::RunReport& report,
 }  // namespace
 
 std::string sample_video_dir() { return std::string(TISTSL_SOURCE_DIR) + "/data/sample_video"; }
-
-std::string embedded_weights_path() {
-  return std::string(TISTSL_SOURCE_DIR) + "/data/weights/tistsl_small_synthetic_int8.safetensors";
-}
 
 void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
   for (const std::string& plugin : o.plugins) pipeline::load_plugin(registry, plugin);
@@ -260,7 +233,7 @@ void run_infer_on(const InferOptions& given, pipeline::StageRegistry& registry,
   auto score = std::make_unique<GroundTruthScore>();
   const GroundTruthScore& truth = *score;
   stages.sinks.push_back({"ground_truth", std::move(score)});
-  print_start(o, plan, input, sequence, *stages.matcher.stage);
+  print_start(given, o, plan, input, sequence, *stages.matcher.stage);
   fs::create_directories(o.out);
   const pipeline::RunReport report = pipeline::run_inference(sequence, stages, plan);
   const std::string text =
@@ -278,19 +251,7 @@ void add_infer_command(CLI::App& app, pipeline::StageRegistry& registry) {
   c->add_option("input", o->input, "video directory or dataset root (default: the sample)");
   c->add_option("--out", o->out, "run directory")->capture_default_str();
   c->add_option("--source", o->source, "source stage (see `tistsl stages`)")->capture_default_str();
-  c->add_option("--matcher", o->matcher,
-                "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded checkpoint, "
-                "else sgbm")
-      ->capture_default_str();
-  c->add_option("--weights", o->weights, "safetensors checkpoint (tis)");
-  c->add_flag("--random-weights", o->random_weights, "tis with seeded random weights (smoke run)");
-  c->add_option("--preset", o->preset, "tis architecture (official|small); default: from weights");
-  c->add_option("--mode", o->mode, "ip | fvp | bidirectional")->capture_default_str();
-  c->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
-  c->add_option("--precision", o->precision,
-                "fp32 | bf16 | auto (bf16 where the device has it natively)")
-      ->capture_default_str();
-  c->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
+  add_matcher_flags(c, o->network, {});
   c->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   c->add_option("--plugin", o->plugins, "stage plugin (shared library); repeatable");
   c->add_option("--transform", o->transforms, "frame transform stage; repeatable, in order");

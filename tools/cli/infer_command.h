@@ -11,30 +11,18 @@
 
 #include "pipeline/stage_registry.h"
 #include "stages/video/stereo_sequence.h"
+#include "tools/cli/matcher_flags.h"
 
 namespace tistsl::tools {
 
 // The embedded sample run when INPUT is omitted: data/sample_video/ in the source tree.
 std::string sample_video_dir();
 
-// The embedded checkpoint that `--matcher auto` uses without --weights (data/weights/ in the
-// source tree; see data/weights/README.md): the small preset trained on synthetic video only.
-std::string embedded_weights_path();
-
 struct InferOptions {
   std::string input;                    // video directory / dataset root; empty = the sample
   std::string source = "directory";     // source stage: directory | dataset | synthetic | plugin
   std::string out = "tistsl_out";       // run directory
-  std::string matcher = "auto";         // tis | sgbm | plugin; auto: tis with weights (given or
-                                        // embedded), else sgbm
-  std::string weights;                  // safetensors checkpoint (tis)
-  bool random_weights = false;          // tis smoke run with seeded random weights
-  std::string preset;                   // tis architecture; default: read from the weights
-  std::string mode = "fvp";             // ip | fvp | bidirectional
-  int64_t iters = 12;                   // GRU iterations (paper: 12 at inference)
-  std::string precision = "auto";       // fp32 | bf16 | auto: bf16 where the device has it natively
-  std::string device = "cpu";           // cpu | cuda | cuda:N
-  std::string precision_reason;         // filled by run_infer: why auto chose what it chose
+  MatcherFlags network;                 // matcher, weights, mode, iters, precision, device
   int threads = 0;                      // 0 = every core
   std::vector<std::string> plugins;     // shared libraries loaded before stages are resolved
   std::vector<std::string> transforms;  // frame transform stages, in order

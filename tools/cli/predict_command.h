@@ -2,24 +2,27 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <cstdint>
 #include <string>
+
+#include "tools/cli/matcher_flags.h"
 
 namespace tistsl::tools {
 
 struct PredictOptions {
-  std::string weights;          // safetensors checkpoint
-  bool random_weights = false;  // smoke run without a checkpoint
-  std::string preset;           // architecture override; default: inferred from the weights
-  std::string left;             // left image path
-  std::string right;            // right image path
-  int64_t iters = 12;           // GRU iterations
-  std::string mode = "ip";      // one pair: image prediction only
-  std::string out;              // PFM path of the left disparity, pixels
-  std::string png;              // optional colourised disparity
-  std::string device = "cpu";
-  std::string precision = "fp32";  // fp32 | bf16 | auto; fp32 keeps parity with the official code
-  int threads = 0;                 // 0 = every core
+  // The network only, in IP, at fp32 by default: parity with the official code is checked
+  // through predict. No --weights: the embedded checkpoint.
+  MatcherFlags network = [] {
+    MatcherFlags f;
+    f.matcher = "tis";
+    f.mode = "ip";
+    f.precision = "fp32";
+    return f;
+  }();
+  std::string left;   // left image path
+  std::string right;  // right image path
+  std::string out;    // PFM path of the left disparity, pixels
+  std::string png;    // optional colourised disparity
+  int threads = 0;    // 0 = every core
 };
 
 // Registers the subcommand on `app`; its callback runs run_predict.

@@ -50,12 +50,12 @@ InferOptions infer_options(const ProtocolConfig& c, const ProtocolMethod& m,
   InferOptions o;
   o.source = "dataset";
   o.out = out;
-  o.matcher = m.matcher;
-  o.weights = weights;
-  o.mode = m.mode;
-  o.iters = m.iters > 0 ? m.iters : c.inference.iters;
-  o.precision = c.inference.precision;
-  o.device = c.inference.device;
+  o.network.matcher = m.matcher;
+  o.network.weights = weights;
+  o.network.mode = m.mode;
+  o.network.iters = m.iters > 0 ? m.iters : c.inference.iters;
+  o.network.precision = c.inference.precision;
+  o.network.device = c.inference.device;
   o.threads = c.inference.threads;
   o.post = m.post;
   o.transforms = m.transforms;

@@ -1,0 +1,67 @@
+#include "tools/cli/matcher_flags.h"
+
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "stages/network/precision.h"
+
+namespace tistsl::tools {
+
+void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& choices) {
+  if (choices.matcher) {
+    c->add_option("--matcher", f.matcher,
+                  "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded "
+                  "checkpoint, else sgbm")
+        ->capture_default_str();
+  }
+  // No CLI11 file check: the loader's error is the house's one line naming the file.
+  auto* weights = c->add_option("--weights", f.weights,
+                                "safetensors checkpoint (tis); default: the embedded checkpoint");
+  c->add_flag("--random-weights", f.random_weights, "tis with seeded random weights (smoke run)")
+      ->excludes(weights);
+  c->add_option("--preset", f.preset, "tis architecture (official|small); default: from weights");
+  c->add_option("--mode", f.mode, choices.modes)->capture_default_str();
+  c->add_option("--iters", f.iters, "GRU iterations")->capture_default_str();
+  c->add_option("--precision", f.precision,
+                "fp32 | bf16 | auto (bf16 where the device has it natively)")
+      ->capture_default_str();
+  c->add_option("--device", f.device, "cpu | cuda | cuda:N")->capture_default_str();
+}
+
+std::string embedded_weights_path() {
+  return std::string(TISTSL_SOURCE_DIR) + "/data/weights/tistsl_small_synthetic_int8.safetensors";
+}
+
+MatcherFlags resolve_matcher_flags(MatcherFlags f) {
+  std::error_code error;
+  if ((f.matcher == "auto" || f.matcher == "tis") && f.weights.empty() && !f.random_weights &&
+      std::filesystem::exists(embedded_weights_path(), error)) {
+    f.weights = embedded_weights_path();
+    f.embedded_weights = true;
+  }
+  if (f.matcher == "auto") f.matcher = (!f.weights.empty() || f.random_weights) ? "tis" : "sgbm";
+  f.precision_reason = "requested";
+  if (f.precision == "auto") {
+    const bool gpu = f.device.rfind("cuda", 0) == 0;
+    const stages::Precision precision =
+        stages::parse_precision("auto", gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
+    f.precision = stages::precision_name(precision);
+    f.precision_reason = precision == stages::Precision::kBFloat16
+                             ? (gpu ? "auto: a GPU" : "auto: this CPU has native bf16")
+                             : "auto: this CPU has no native bf16";
+  }
+  return f;
+}
+
+stages::StageOptions matcher_stage_options(const MatcherFlags& f) {
+  return stages::StageOptions{{"weights", f.weights},
+                              {"random_weights", f.random_weights ? "true" : "false"},
+                              {"preset", f.preset},
+                              {"iters", std::to_string(f.iters)},
+                              {"precision", f.precision},
+                              {"device", f.device},
+                              {"mode", f.mode}};
+}
+
+}  // namespace tistsl::tools

@@ -22,9 +22,9 @@ torch::Tensor pool2x(const torch::Tensor& x) {
 torch::Tensor interp(const torch::Tensor& x, const torch::Tensor& dest) {
   const torch::Tensor resized = F::interpolate(
       at_least_float32(x), F::InterpolateFuncOptions()
-                                 .size(std::vector<int64_t>{dest.size(2), dest.size(3)})
-                                 .mode(torch::kBilinear)
-                                 .align_corners(true));
+                               .size(std::vector<int64_t>{dest.size(2), dest.size(3)})
+                               .mode(torch::kBilinear)
+                               .align_corners(true));
   return resized.to(x.scalar_type());
 }
 
@@ -85,8 +85,8 @@ UpdateOutput UpdateBlockImpl::forward(std::vector<torch::Tensor>& net,
                                       const std::vector<GruContext>& context,
                                       const torch::Tensor& geo, const torch::Tensor& disp) {
   // Order matters: each level reads the already-updated coarser state and the previous finer one.
-  if (levels_ == 3) net[2] = gru16->forward(net[2], context[2], {pool2x(net[1])});
   if (levels_ == 3) {
+    net[2] = gru16->forward(net[2], context[2], {pool2x(net[1])});
     net[1] = gru08->forward(net[1], context[1], {pool2x(net[0]), interp(net[2], net[1])});
   } else if (levels_ == 2) {
     net[1] = gru08->forward(net[1], context[1], {pool2x(net[0])});

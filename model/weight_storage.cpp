@@ -14,8 +14,7 @@ bool ends_with(const std::string& text, const std::string& suffix) {
 }
 
 bool quantizable(const torch::Tensor& tensor) {
-  return tensor.is_floating_point() && tensor.dim() >= 2 &&
-         tensor.numel() >= kMinQuantizedElements;
+  return tensor.is_floating_point() && tensor.dim() >= 2 && tensor.numel() >= kMinQuantizedElements;
 }
 
 // Symmetric per-output-channel int8: returns {int8 values, float32 scales [dim 0]}.
@@ -38,15 +37,18 @@ WeightStorage parse_weight_storage(const std::string& name) {
 
 std::string weight_storage_name(WeightStorage storage) {
   switch (storage) {
-    case WeightStorage::kFloat16: return "f16";
-    case WeightStorage::kInt8: return "int8";
-    case WeightStorage::kFloat32: break;
+    case WeightStorage::kFloat16:
+      return "f16";
+    case WeightStorage::kInt8:
+      return "int8";
+    case WeightStorage::kFloat32:
+      break;
   }
   return "f32";
 }
 
-std::map<std::string, torch::Tensor> encode_weights(const std::map<std::string, torch::Tensor>& state,
-                                                    WeightStorage storage) {
+std::map<std::string, torch::Tensor> encode_weights(
+    const std::map<std::string, torch::Tensor>& state, WeightStorage storage) {
   std::map<std::string, torch::Tensor> file;
   for (const auto& [key, tensor] : state) {
     const torch::Tensor t = tensor.detach().cpu();
@@ -65,8 +67,8 @@ std::map<std::string, torch::Tensor> encode_weights(const std::map<std::string, 
   return file;
 }
 
-std::map<std::string, torch::Tensor> decode_weights(const std::map<std::string, torch::Tensor>& file,
-                                                    const std::string& source_name) {
+std::map<std::string, torch::Tensor> decode_weights(
+    const std::map<std::string, torch::Tensor>& file, const std::string& source_name) {
   const std::string suffix = kScaleSuffix;
   const auto fail = [&](const std::string& rule) {
     throw std::runtime_error("weights '" + source_name + "': " + rule);
@@ -87,8 +89,8 @@ std::map<std::string, torch::Tensor> decode_weights(const std::map<std::string, 
     if (tensor.scalar_type() != torch::kInt8) fail("'" + key + "' has a scale but is not I8");
     if (scale.scalar_type() != torch::kFloat32 || scale.dim() != 1 || tensor.dim() < 1 ||
         scale.size(0) != tensor.size(0)) {
-      fail("'" + key + suffix + "' must be F32 with one value per index of dimension 0 of '" +
-           key + "'");
+      fail("'" + key + suffix + "' must be F32 with one value per index of dimension 0 of '" + key +
+           "'");
     }
     std::vector<int64_t> view(static_cast<std::size_t>(tensor.dim()), 1);
     view[0] = scale.size(0);

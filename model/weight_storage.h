@@ -30,15 +30,15 @@ WeightStorage parse_weight_storage(const std::string& name);
 std::string weight_storage_name(WeightStorage storage);
 
 // The file form of float32 model state under `storage` (integer tensors unchanged).
-std::map<std::string, torch::Tensor> encode_weights(const std::map<std::string, torch::Tensor>& state,
-                                                    WeightStorage storage);
+std::map<std::string, torch::Tensor> encode_weights(
+    const std::map<std::string, torch::Tensor>& state, WeightStorage storage);
 
 // The inverse for loading: every `KEY` + `KEY::scale` pair becomes one float32 tensor; other
 // tensors pass through unchanged (load_state converts their floating dtype). Throws
 // std::runtime_error("weights 'SOURCE': ...") for a scale without its I8 tensor, an I8 tensor
 // paired with a scale whose shape is not [dim 0], or a non-float32 scale.
-std::map<std::string, torch::Tensor> decode_weights(const std::map<std::string, torch::Tensor>& file,
-                                                    const std::string& source_name);
+std::map<std::string, torch::Tensor> decode_weights(
+    const std::map<std::string, torch::Tensor>& file, const std::string& source_name);
 
 // Rewrites the weight file `in` as `out` (atomically) under `storage`, decoding `in` first (any
 // storage) and keeping its metadata, with "weight_storage" set. Throws as read_safetensors and

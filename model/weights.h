@@ -30,8 +30,9 @@ struct LoadReport {
   std::string summary;               // one line for the user
 };
 
-// Loads `path` (a safetensors file, any WeightStorage: int8 tensors are decoded first) into `model`. Every model key must be in the file with the same
-// shape and every file key must be used, with the two exceptions above; file keys ending in
+// Loads `path` (a safetensors file, any WeightStorage: int8 tensors are decoded first) into
+// `model`. Every model key must be in the file with the same shape and every file key must be
+// used, with the two exceptions above; file keys ending in
 // `num_batches_tracked` are ignored. Floating tensors are converted to the dtype of their
 // parameter, integer ones must match it. Copies in place (tensor identity and device kept). Throws
 // std::runtime_error with one line naming the file and every offending key.

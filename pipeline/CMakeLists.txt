@@ -6,6 +6,7 @@ add_library(tistsl_pipeline
   builtin_stages.cpp
   plugins.cpp
   graph_runner.cpp
+  run_report.cpp
   inference_graph.cpp
   progress.cpp
   inference_plan.cpp

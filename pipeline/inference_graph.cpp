@@ -19,13 +19,6 @@ using detail::WindowPtr;
 
 namespace {
 
-double nearest_rank(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  const auto rank = static_cast<std::size_t>(std::ceil(fraction * values.size()));
-  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
-}
-
 void validate(const InferenceStages& stages, const GraphOptions& options) {
   if (!stages.matcher.stage) throw std::invalid_argument("an inference graph needs a matcher");
   if (options.max_in_flight < 1) {
@@ -40,14 +33,6 @@ void validate(const InferenceStages& stages, const GraphOptions& options) {
 }
 
 }  // namespace
-
-double StageTiming::median() const { return nearest_rank(seconds, 0.5); }
-double StageTiming::p90() const { return nearest_rank(seconds, 0.9); }
-double StageTiming::total() const {
-  double sum = 0.0;
-  for (const double s : seconds) sum += s;
-  return sum;
-}
 
 RunReport run_online(stages::StereoSequence& source, InferenceStages& stages,
                      const GraphOptions& options) {

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "pipeline/run_report.h"
 #include "stages/matchers/st_cfm.h"
 #include "stages/stage.h"
 #include "stages/video/stereo_sequence.h"
@@ -45,24 +46,6 @@ struct GraphOptions {
   std::size_t max_in_flight = 4;  // frames between source and last sink, >= 1 (offline: >= window)
   std::size_t window = 4;         // offline: frames per window T (paper: 4), >= 1
   stages::StCfmOptions st_cfm;    // offline: confidence W from the two branches
-};
-
-// Wall time of every call of one stage.
-struct StageTiming {
-  std::string name;             // registry name ("source", "st-cfm" for the graph's own)
-  std::string kind;             // kind_name() of the stage, or "graph"
-  std::vector<double> seconds;  // one per call, in completion order
-  double median() const;        // seconds, 0 without calls
-  double p90() const;           // seconds, nearest rank
-  double total() const;         // seconds
-};
-
-struct RunReport {
-  std::size_t frames = 0;         // frames that went through the last sink
-  double seconds = 0.0;           // wall time of the graph
-  std::size_t max_in_flight = 0;  // most frames inside the limiter at once
-  std::vector<StageTiming> stages;
-  double fps() const { return seconds > 0.0 ? static_cast<double>(frames) / seconds : 0.0; }
 };
 
 // Run every frame of `source` through `stages`. Throws std::invalid_argument for a missing

@@ -5,10 +5,11 @@
 // same optimizer step.
 //
 // Exactness: BatchNorm3d, which IGEV trains in training mode, normalises with statistics taken
-// over every rank's shard (model/sync_batch_norm.h), as over the combined batch. Each rank's loss is the mean over its own valid pixels (IGEV's sequence loss), and
-// the mean of the ranks' gradients equals the gradient of one process training on the combined
-// batch exactly when every rank's shard has the same number of valid pixels (clip terms, where
-// every pixel is valid, always; labelled pairs when their validity counts agree).
+// over every rank's shard (model/sync_batch_norm.h), as over the combined batch. Each rank's
+// loss is the mean over its own valid pixels (IGEV's sequence loss), and the mean of the ranks'
+// gradients equals the gradient of one process training on the combined batch exactly when
+// every rank's shard has the same number of valid pixels (clip terms, where every pixel is
+// valid, always; labelled pairs when their validity counts agree).
 //
 // Backend: Gloo on cpu, NCCL on cuda when LibTorch was built with it (data_parallel_backend).
 // The store is where the ranks meet: "file:PATH" (a file every rank can reach, e.g. on a shared

@@ -8,11 +8,10 @@
 
 #include <cstddef>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "stages/geometry/depth.h"
 
@@ -20,13 +19,13 @@ namespace tistsl::stages {
 
 // One stereo frame. Images are BGR uint8 (alpha dropped, grey expanded) of one size.
 struct StereoFrame {
-  std::string sequence;  // name of the sequence it belongs to
+  std::string sequence;   // name of the sequence it belongs to
   std::size_t index = 0;  // position in the sequence, 0-based, after frame range and stride
-  std::string name;      // output file stem: the input frame's file stem, or "frame_%06d" (video)
-  cv::Mat left;          // CV_8UC3 BGR
-  cv::Mat right;         // CV_8UC3 BGR, same size
-  cv::Mat disparity;     // optional ground truth, CV_32FC1 left disparity px, 0 = unknown; empty if none
-  cv::Mat flow;          // optional ground truth, CV_32FC2 forward flow to frame index+1 (px); empty if none
+  std::string name;       // output file stem: the input frame's file stem, or "frame_%06d" (video)
+  cv::Mat left;           // CV_8UC3 BGR
+  cv::Mat right;          // CV_8UC3 BGR, same size
+  cv::Mat disparity;      // optional ground truth: CV_32FC1 left disparity px, 0 = unknown
+  cv::Mat flow;           // optional ground truth: CV_32FC2 forward flow to frame index+1, px
 };
 
 // A read-only sequence of stereo frames with random access.

@@ -47,7 +47,8 @@ TEST(WeightStorage, SmallAndOneDimensionalTensorsStayFloat32) {
   const torch::Tensor bias = torch::randn({300});
   const torch::Tensor tiny = torch::randn({4, 4});
   const torch::Tensor counter = torch::tensor({7}, torch::kInt64);
-  const auto file = encode_weights({{"b", bias}, {"t", tiny}, {"n", counter}}, WeightStorage::kInt8);
+  const auto file =
+      encode_weights({{"b", bias}, {"t", tiny}, {"n", counter}}, WeightStorage::kInt8);
   EXPECT_EQ(file.size(), 3U);
   EXPECT_TRUE(torch::equal(file.at("b"), bias));
   EXPECT_TRUE(torch::equal(file.at("t"), tiny));

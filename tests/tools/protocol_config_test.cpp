@@ -127,7 +127,8 @@ TEST(ProtocolConfig, GivenWeightsStandInForTraining) {
   EXPECT_EQ(given_weights(c, "subject_1", "v2v"), "w1.safetensors");
   EXPECT_EQ(given_weights(c, "subject_2", "v2v"), "");
   expect_one_line_naming(
-      R"({"protocol": "scared", "weights": {"subject_1": {"v3v": "w"}}, "methods": [{"name": "a"}]})",
+      R"({"protocol": "scared", "weights": {"subject_1": {"v3v": "w"}},
+          "methods": [{"name": "a"}]})",
       "key 'weights.subject_1.v3v'");
 }
 

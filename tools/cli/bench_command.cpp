@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -14,6 +13,7 @@
 #include "pipeline/inference_plan.h"
 #include "pipeline/plugins.h"
 #include "pipeline/report_json.h"
+#include "pipeline/run_report.h"
 #include "pipeline/thread_budget.h"
 
 namespace tistsl::tools {
@@ -42,20 +42,6 @@ class FirstFrames : public stages::StereoSequence {
   stages::SequencePtr inner_;
   std::size_t count_;
 };
-
-// Peak resident set size of this process (VmHWM), MiB.
-double peak_rss_mb() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
-      double kb = 0;
-      status >> kb;
-      return kb / 1024.0;
-    }
-  }
-  return 0.0;
-}
 
 pipeline::InferencePlan make_plan(const BenchOptions& o, const std::string& out) {
   if (o.network.mode != "ip" && o.network.mode != "fvp") {
@@ -130,7 +116,7 @@ nlohmann::json bench_json(const BenchOptions& o, const std::string& input,
       {"pipeline", pipeline::report_json(report)},
       {"pipeline_to_matcher", report.fps() / matcher_fps},
       {"matcher_busy_in_pipeline", report.seconds > 0.0 ? busy / report.seconds : 0.0},
-      {"peak_rss_mb", peak_rss_mb()}};
+      {"peak_rss_mb", pipeline::peak_rss_mb()}};
 }
 
 void print_table(const nlohmann::json& j) {

@@ -1,13 +1,13 @@
 #include "tools/cli/bench_model.h"
 
 #include <chrono>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "model/tis_stereo.h"
+#include "pipeline/run_report.h"
 #include "pipeline/thread_budget.h"
 #include "stages/network/network_loading.h"
 #include "stages/network/op_profiler.h"
@@ -21,25 +21,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// Peak resident set size of this process (VmHWM), MiB.
-double peak_rss_mb() {
-  std::ifstream status("/proc/self/status");
-  std::string key;
-  while (status >> key) {
-    if (key == "VmHWM:") {
-      double kb = 0;
-      status >> kb;
-      return kb / 1024.0;
-    }
-  }
-  return 0;
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
 }
 
 void validate(const BenchModelOptions& o) {
@@ -70,7 +51,7 @@ double reference_conv_gflops(const torch::Device& device, stages::Precision prec
     stages::synchronize(device);
     times.push_back(seconds_since(start));
   }
-  return flop / median(times) / 1e9;
+  return flop / pipeline::nearest_rank(times, 0.5) / 1e9;
 }
 
 }  // namespace
@@ -118,7 +99,7 @@ void run_bench_model(const BenchModelOptions& o) {
     run_once();
     times.push_back(seconds_since(start));
   }
-  const double median_s = median(times);
+  const double median_s = pipeline::nearest_rank(times, 0.5);
   const double reference = reference_conv_gflops(device, precision);
   nlohmann::json out = {{"height", o.height},
                         {"width", o.width},
@@ -131,7 +112,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"reps", o.reps},
                         {"median_s", median_s},
                         {"times_s", times},
-                        {"peak_rss_mb", peak_rss_mb()},
+                        {"peak_rss_mb", pipeline::peak_rss_mb()},
                         {"gflop", gflop},
                         {"network_gflops", gflop / median_s},
                         {"reference_conv_gflops", reference},

@@ -36,7 +36,10 @@ class NetworkMatcher : public MatcherStage {
 
   cv::Mat process(const StereoFrame& frame) override {
     if (frame.left.size() != frame.right.size()) {
-      throw std::invalid_argument("frame '" + frame.name + "': left and right differ in size");
+      throw std::invalid_argument(
+          "frame '" + frame.name + "': left and right differ in size (" +
+          std::to_string(frame.left.cols) + "x" + std::to_string(frame.left.rows) + " vs " +
+          std::to_string(frame.right.cols) + "x" + std::to_string(frame.right.rows) + ")");
     }
     c10::InferenceMode inference;
     const PrecisionScope scope(precision_, device_);

@@ -26,12 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// The options with their automatic values filled in (matcher_flags.h).
-InferOptions with_defaults_resolved(InferOptions o) {
-  o.network = resolve_matcher_flags(o.network);
-  return o;
-}
-
 stages::StageOptions stage_options(const InferOptions& o) {
   stages::StageOptions s = matcher_stage_options(o.network);
   const std::pair<const char*, std::string> input_and_output[] = {
@@ -217,7 +211,8 @@ void run_infer(const InferOptions& o, pipeline::StageRegistry& registry) {
 
 void run_infer_on(const InferOptions& given, pipeline::StageRegistry& registry,
                   stages::StereoSequence& sequence, const std::string& input) {
-  const InferOptions o = with_defaults_resolved(given);
+  InferOptions o = given;
+  o.network = resolve_matcher_flags(given.network);  // the automatic values filled in
   pipeline::ThreadBudget budget(o.threads);
   torch::manual_seed(0);  // random-weight smoke runs are reproducible
   pipeline::InferencePlan plan = make_plan(o);

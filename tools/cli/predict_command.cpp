@@ -43,13 +43,6 @@ void run_predict(const PredictOptions& given) {
   pair.name = options.left;
   pair.left = stages::read_image(options.left);
   pair.right = stages::read_image(options.right);
-  if (pair.left.size() != pair.right.size()) {
-    throw std::invalid_argument("'" + options.left + "' and '" + options.right +
-                                "' differ in size: " + std::to_string(pair.left.cols) + "x" +
-                                std::to_string(pair.left.rows) + " vs " +
-                                std::to_string(pair.right.cols) + "x" +
-                                std::to_string(pair.right.rows));
-  }
   const auto start = std::chrono::steady_clock::now();
   const cv::Mat disparity = matcher->process(pair);
   const double seconds =

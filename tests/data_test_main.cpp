@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 
+#include "tests/test_paths.h"
+
 namespace {
 
 class Reseed : public ::testing::EmptyTestEventListener {
@@ -19,5 +21,6 @@ class Reseed : public ::testing::EmptyTestEventListener {
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   ::testing::UnitTest::GetInstance()->listeners().Append(new Reseed);
+  tistsl::testing::install_scratch_cleanup();
   return RUN_ALL_TESTS();
 }

@@ -15,7 +15,7 @@ inline const std::string& synthetic_test_video(const std::string& name, int fram
   static std::map<std::string, std::string> written;
   const auto it = written.find(name);
   if (it != written.end()) return it->second;
-  const std::string path = scratch_dir(name) + "/video";
+  const std::string path = program_scratch_dir(name) + "/video";
   stages::SynthOptions options;
   options.width = 128;
   options.height = 96;

@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 
+#include "tests/test_paths.h"
+
 namespace {
 
 class Reseed : public ::testing::EmptyTestEventListener {
@@ -20,5 +22,6 @@ int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   torch::set_num_threads(2);
   ::testing::UnitTest::GetInstance()->listeners().Append(new Reseed);
+  tistsl::testing::install_scratch_cleanup();
   return RUN_ALL_TESTS();
 }

@@ -15,8 +15,17 @@ std::string binary_dir();
 // `../shared` next to the repository (or $TISTSL_SHARED_DIR), if it exists.
 std::optional<std::string> shared_dir();
 
-// A fresh, empty scratch directory under the build tree, unique per call.
+// A fresh, empty scratch directory under the build tree, unique per call. It is removed when
+// the current test ends if the test passed (kept for a look if it failed, or with
+// TISTSL_KEEP_SCRATCH=1).
 std::string scratch_dir(const std::string& name);
+
+// As scratch_dir, for data written once and reused by several tests of one program: removed
+// when the program ends if every test passed.
+std::string program_scratch_dir(const std::string& name);
+
+// Registers the listener that removes scratch directories; each test main calls it once.
+void install_scratch_cleanup();
 
 }  // namespace tistsl::testing
 

@@ -26,7 +26,7 @@ using tistsl::testing::run_tistsl;
 // Two subjects (dataset_1, dataset_2), one keyframe each, written once per test binary.
 const std::string& mini_scared() {
   static const std::string root = [] {
-    const std::string dir = tistsl::testing::scratch_dir("protocol_scared") + "/release";
+    const std::string dir = tistsl::testing::program_scratch_dir("protocol_scared") + "/release";
     tistsl::testing::write_mini_scared(dir, {1, 2});
     return dir;
   }();

@@ -44,7 +44,7 @@ std::string train_args(const std::string& stage, const std::string& out,
 // The pretraining run of kSteps steps that the resume tests must reproduce.
 const std::string& uninterrupted_run() {
   static const std::string out = [] {
-    const std::string dir = tistsl::testing::scratch_dir("train_command_straight") + "/run";
+    const std::string dir = tistsl::testing::program_scratch_dir("train_command_straight") + "/run";
     const CommandResult run =
         run_tistsl(train_args("pretrain", dir) + " --steps " + std::to_string(kSteps));
     EXPECT_EQ(run.status, 0) << run.output;

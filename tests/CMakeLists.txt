@@ -158,3 +158,7 @@ add_test(NAME ConvertIgevCheckpoint.RoundTrip
   COMMAND /usr/bin/python3 ${TISTSL_ROOT}/tests/tools/convert_igev_checkpoint_test.py
           ${TISTSL_ROOT}/tools/convert_igev_checkpoint.py $<TARGET_FILE:tistsl>)
 set_tests_properties(ConvertIgevCheckpoint.RoundTrip PROPERTIES TIMEOUT 300)
+add_test(NAME ProbeTemporalHeadroom.FilterAndBlend
+  COMMAND /usr/bin/python3 ${TISTSL_ROOT}/tests/tools/probe_temporal_headroom_test.py
+          ${TISTSL_ROOT}/tools/probe_temporal_headroom.py)
+set_tests_properties(ProbeTemporalHeadroom.FilterAndBlend PROPERTIES TIMEOUT 120)

@@ -54,6 +54,25 @@ double reference_conv_gflops(const torch::Device& device, stages::Precision prec
   return flop / pipeline::nearest_rank(times, 0.5) / 1e9;
 }
 
+// The figures as one JSON line or aligned text, then the slowest operators when profiled.
+void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& ops,
+                  const BenchModelOptions& o) {
+  if (o.json) {
+    std::cout << out.dump() << "\n";
+  } else {
+    for (const auto& [key, value] : out.items()) {
+      std::cout << std::left << std::setw(26) << key << value.dump() << "\n";
+    }
+  }
+  if (o.profile) {
+    std::cout << "slowest operators in one pass (inclusive seconds, calls):\n";
+    for (size_t i = 0; i < std::min<size_t>(ops.size(), 25); ++i) {
+      std::cout << "  " << std::left << std::setw(40) << ops[i].name << std::setw(12)
+                << ops[i].seconds << ops[i].calls << "\n";
+    }
+  }
+}
+
 }  // namespace
 
 void run_bench_model(const BenchModelOptions& o) {
@@ -117,20 +136,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"network_gflops", gflop / median_s},
                         {"reference_conv_gflops", reference},
                         {"conv_throughput_fraction", gflop / median_s / reference}};
-  if (o.json) {
-    std::cout << out.dump() << "\n";
-  } else {
-    for (const auto& [key, value] : out.items()) {
-      std::cout << std::left << std::setw(26) << key << value.dump() << "\n";
-    }
-  }
-  if (o.profile) {
-    std::cout << "slowest operators in one pass (inclusive seconds, calls):\n";
-    for (size_t i = 0; i < std::min<size_t>(ops.size(), 25); ++i) {
-      std::cout << "  " << std::left << std::setw(40) << ops[i].name << std::setw(12)
-                << ops[i].seconds << ops[i].calls << "\n";
-    }
-  }
+  print_report(out, ops, o);
 }
 
 void add_bench_model_command(CLI::App& bench) {

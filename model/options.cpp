@@ -42,6 +42,9 @@ void TisOptions::validate() const {
                                 std::to_string(corr_levels) + " and " +
                                 std::to_string(corr_radius));
   }
+  if (!(warm_start >= 0.0 && warm_start <= 1.0)) {
+    throw std::invalid_argument("warm_start must be in [0, 1], got " + std::to_string(warm_start));
+  }
   if (fusion_reduction < 1) {
     throw std::invalid_argument("fusion_reduction must be >= 1, got " +
                                 std::to_string(fusion_reduction));

@@ -17,6 +17,10 @@ struct TisOptions {
   int64_t corr_radius = 4;   // lookup taps are -r..r around the current disparity (bins at 1/4)
   int64_t max_disp = 192;    // full-resolution pixels; the volume has max_disp / 4 bins
   int64_t fusion_reduction = 16;  // CBAM channel-attention MLP reduction of the temporal fusion
+  // Not in the paper (data/weights/README.md, "Fourth pilot"): in FVP and BVP, each frame starts
+  // its iterations from (1 - w) * its own initial disparity + w * the neighbour's final one, at
+  // 1/4 resolution. 0 (the default) is the paper's model; no parameters depend on it.
+  double warm_start = 0.0;
 
   // The official architecture (12,598,114 IGEV parameters).
   static TisOptions official();

@@ -142,6 +142,11 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
   FramePrediction result;
   std::vector<torch::Tensor> net = encoding.net;
   torch::Tensor disp = encoding.init_disp;
+  if (previous != nullptr && options_.warm_start > 0.0) {
+    TORCH_CHECK(previous->disparity.sizes() == disp.sizes(), "the neighbour frame's disparity is ",
+                previous->disparity.sizes(), ", this frame's ", disp.sizes());
+    disp = (1.0 - options_.warm_start) * disp + options_.warm_start * previous->disparity;
+  }
   for (int64_t itr = 0; itr < iters; ++itr) {
     // No gradient along the disparity chain; the lookups still carry gradients to the GEV.
     disp = disp.detach();
@@ -155,6 +160,7 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
     result.prediction.iterations.push_back(
         upsample_disp(disp, update.mask_features, encoding.stem_2x));
   }
+  if (record_state) result.state.disparity = disp.detach();
   if (outputs == Outputs::kTraining) {
     result.prediction.init_disparity =
         context_upsample(encoding.init_disp * 4.0, at_least_float32(encoding.spx_pred));

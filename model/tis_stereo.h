@@ -27,8 +27,11 @@ enum class Outputs { kInference, kTraining };
 
 // The hidden states that entered one frame's GRUs, after fusion, at every iteration:
 // hidden[iteration][level], level 0 = 1/4. The next frame (FVP) fuses them at the same iteration.
+// `disparity` is the frame's final disparity at 1/4 resolution, in 1/4 pixels, without gradient:
+// the next frame's warm start (TisOptions::warm_start).
 struct TemporalState {
   std::vector<std::vector<torch::Tensor>> hidden;
+  torch::Tensor disparity;
   bool empty() const { return hidden.empty(); }
 };
 

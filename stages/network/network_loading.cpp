@@ -1,5 +1,6 @@
 #include "stages/network/network_loading.h"
 
+#include <cstdio>
 #include <stdexcept>
 
 #include "model/weight_storage.h"
@@ -24,6 +25,18 @@ int64_t metadata_int(const model::SafetensorsFile& file, const std::string& key,
   return it == file.metadata.end() ? fallback : std::stoll(it->second);
 }
 
+double metadata_double(const model::SafetensorsFile& file, const std::string& key, double fallback,
+                       const std::string& path) {
+  const auto it = file.metadata.find(key);
+  if (it == file.metadata.end()) return fallback;
+  try {
+    return std::stod(it->second);
+  } catch (const std::exception&) {
+    throw std::runtime_error("weights '" + path + "': metadata " + key + " is not a number: '" +
+                             it->second + "'");
+  }
+}
+
 }  // namespace
 
 model::TisOptions options_from_weights(const model::SafetensorsFile& file,
@@ -40,8 +53,22 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
   options.max_disp = metadata_int(file, "max_disp", options.max_disp);
   options.corr_levels = metadata_int(file, "corr_levels", options.corr_levels);
   options.corr_radius = metadata_int(file, "corr_radius", options.corr_radius);
-  options.validate();
+  options.warm_start = metadata_double(file, "warm_start", options.warm_start, path);
+  try {
+    options.validate();
+  } catch (const std::invalid_argument& error) {
+    throw std::runtime_error("weights '" + path + "': " + error.what());
+  }
   return options;
+}
+
+std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options) {
+  char warm_start[32];
+  std::snprintf(warm_start, sizeof warm_start, "%.17g", options.warm_start);
+  return {{"max_disp", std::to_string(options.max_disp)},
+          {"corr_levels", std::to_string(options.corr_levels)},
+          {"corr_radius", std::to_string(options.corr_radius)},
+          {"warm_start", warm_start}};
 }
 
 model::TisOptions options_from_weights(const std::string& path) {

@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <map>
 #include <string>
 
 #include "model/safetensors.h"
@@ -32,6 +33,10 @@ LoadedNetwork random_network(const std::string& preset, const torch::Device& dev
 // shapes, max_disp / corr options from the file's metadata when present (defaults otherwise).
 model::TisOptions options_from_weights(const model::SafetensorsFile& file, const std::string& path);
 model::TisOptions options_from_weights(const std::string& path);
+
+// The metadata that options_from_weights reads back (max_disp, corr_levels, corr_radius,
+// warm_start), for the files that training writes.
+std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options);
 
 // "cpu", "cuda", "cuda:N" -> a device this build can use; throws std::invalid_argument otherwise.
 torch::Device parse_device(const std::string& name);

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "model/weights.h"
+#include "stages/network/network_loading.h"
 
 namespace tistsl::stages {
 
@@ -95,17 +96,13 @@ void save_checkpoint(const std::string& path, Trainer& trainer, const Checkpoint
   if (trainer.has_teacher()) append_prefixed(tensors, "teacher.", *trainer.teacher());
   append_optimizer(tensors, trainer);
   tensors.emplace_back("rng.torch", torch_rng_state());
-  const model::TisOptions& options = trainer.student()->options();
-  const std::map<std::string, std::string> metadata{
-      {"format", kFormat},
-      {"version", "1"},
-      {"stage", stage_name(trainer.options().stage)},
-      {"step", std::to_string(trainer.step_count())},
-      {"identity", info.identity},
-      {"rng", info.rng_state},
-      {"max_disp", std::to_string(options.max_disp)},
-      {"corr_levels", std::to_string(options.corr_levels)},
-      {"corr_radius", std::to_string(options.corr_radius)}};
+  std::map<std::string, std::string> metadata = architecture_metadata(trainer.student()->options());
+  metadata.insert({{"format", kFormat},
+                   {"version", "1"},
+                   {"stage", stage_name(trainer.options().stage)},
+                   {"step", std::to_string(trainer.step_count())},
+                   {"identity", info.identity},
+                   {"rng", info.rng_state}});
   model::write_safetensors(path, tensors, metadata);
 }
 
@@ -153,11 +150,8 @@ void restore_checkpoint(const LoadedCheckpoint& c, Trainer& trainer) {
 
 void export_weights(const std::string& path, model::TisStereo& model,
                     const std::map<std::string, std::string>& extra) {
-  const model::TisOptions& options = model->options();
   std::map<std::string, std::string> metadata = extra;
-  metadata["max_disp"] = std::to_string(options.max_disp);
-  metadata["corr_levels"] = std::to_string(options.corr_levels);
-  metadata["corr_radius"] = std::to_string(options.corr_radius);
+  for (const auto& [key, value] : architecture_metadata(model->options())) metadata[key] = value;
   model::save_weights(*model, path, metadata);
 }
 

@@ -78,6 +78,8 @@ void validate(const TrainConfig& c) {
   require(std::isfinite(c.weight_decay) && c.weight_decay >= 0, "weight decay must be >= 0");
   require(std::isfinite(c.fusion_lr_scale) && c.fusion_lr_scale > 0 && c.fusion_lr_scale <= 1000,
           "--fusion-lr-scale must be in (0, 1000], got " + std::to_string(c.fusion_lr_scale));
+  require(c.warm_start == -1.0 || (c.warm_start >= 0 && c.warm_start <= 1),
+          "--warm-start must be in [0, 1], got " + std::to_string(c.warm_start));
   require(c.momentum >= 0 && c.momentum <= 1,
           "--momentum must be in [0, 1], got " + std::to_string(c.momentum));
   require(std::isfinite(c.eps) && c.eps > 0, "--eps must be finite and > 0");
@@ -148,6 +150,7 @@ std::string training_identity_json(const TrainConfig& c) {
   if (c.fusion_lr_scale != 1.0) identity["fusion_lr_scale"] = c.fusion_lr_scale;
   if (c.frame_augment) identity["frame_augment"] = true;
   if (c.keyframe_clips) identity["keyframe_clips"] = true;
+  if (c.warm_start >= 0) identity["warm_start"] = c.warm_start;
   if (c.float64) identity["float64"] = true;
   if (c.world_size > 1) identity["world_size"] = c.world_size;
   return identity.dump();

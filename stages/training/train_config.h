@@ -26,6 +26,7 @@ struct TrainConfig {
   std::string out;                 // run directory
   std::string init;                // initial weights of student and teacher; empty = random
   std::string preset;              // architecture; empty = that of --init, else "official"
+  double warm_start = -1.0;        // TisOptions::warm_start; -1 = the architecture's own
   int64_t steps = 1000;            // optimizer steps of the whole run
   int64_t batch = 4;               // labelled pairs and clips per step (paper: 4)
   int64_t clip = 4;                // frames per clip (paper: 4)

@@ -40,9 +40,11 @@ RunFiles run_files(const std::string& out) {
 }
 
 model::TisOptions architecture(const TrainConfig& config) {
-  if (!config.preset.empty()) return model::TisOptions::preset(config.preset);
-  if (!config.init.empty()) return options_from_weights(config.init);
-  return model::TisOptions::official();
+  model::TisOptions options = !config.preset.empty() ? model::TisOptions::preset(config.preset)
+                              : !config.init.empty() ? options_from_weights(config.init)
+                                                     : model::TisOptions::official();
+  if (config.warm_start >= 0) options.warm_start = config.warm_start;
+  return options;
 }
 
 model::TisStereo make_student(const TrainConfig& config, torch::Device device) {
@@ -102,11 +104,10 @@ void write_config(const RunFiles& files, const TrainConfig& config, const Datase
   json["data_summary"] = describe(dataset);
   json["device"] = config.device;
   json["threads"] = config.threads;
-  json["architecture"] = {{"hidden_dims", options.hidden_dims},
-                          {"n_gru_layers", options.n_gru_layers},
-                          {"max_disp", options.max_disp},
-                          {"corr_levels", options.corr_levels},
-                          {"corr_radius", options.corr_radius}};
+  json["architecture"] = {
+      {"hidden_dims", options.hidden_dims}, {"n_gru_layers", options.n_gru_layers},
+      {"max_disp", options.max_disp},       {"corr_levels", options.corr_levels},
+      {"corr_radius", options.corr_radius}, {"warm_start", options.warm_start}};
   const std::string text = json.dump(2) + "\n";
   write_binary_file_atomic(files.config, "training config", text.data(), text.size());
 }

@@ -169,6 +169,9 @@ void add_train_command(CLI::App& app) {
       ->add_option("--fusion-lr-scale", c.fusion_lr_scale,
                    "learning rate of the temporal fusion, times --lr (it starts at identity)")
       ->capture_default_str();
+  command->add_option("--warm-start", c.warm_start,
+                      "FVP/BVP: share of the neighbour's final disparity in each frame's starting "
+                      "disparity, 0..1 (not in the paper; default: that of --init, else 0)");
   add_ablation_flags(command, *args);
   add_run_options(command, c);
   add_distributed_options(command, *args);

@@ -17,11 +17,12 @@
 //   synthetic            the generated data of protocol synthetic (synthetic_config.h)
 //   training             {init, preset, seeds, common: {TrainConfig keys}, stages: [{name,
 //                        from, stage, steps, data, dataset, and any common key}]}; TrainConfig
-//                        keys: batch, clip, crop ("HxW"), iters, lr, weight_decay, momentum,
-//                        fusion_lr_scale, eps, tau, no_video, no_fvp, no_stcfm, augment,
-//                        frame_augment, keyframe_clips, seed, threads, device, checkpoint_every,
-//                        log_every. `seeds` (synthetic only): one fold per training seed, each
-//                        setting TrainConfig::seed of the stages trained per fold
+//                        keys: warm_start, batch, clip, crop ("HxW"), iters, lr, weight_decay,
+//                        momentum, fusion_lr_scale, eps, tau, no_video, no_fvp, no_stcfm,
+//                        augment, frame_augment, keyframe_clips, seed, threads, device,
+//                        checkpoint_every, log_every. `seeds` (synthetic only): one fold per
+//                        training seed, each setting TrainConfig::seed of the stages trained per
+//                        fold
 //   weights              {"<fold>" | "all": {"<stage name>": "file.safetensors"}}: given
 //                        weights, no training ("all": every fold)
 //   inference            {iters, precision, device, threads, window, eps, tau}

@@ -128,5 +128,30 @@ TEST(Checkpoint, ExportedWeightsLoadForInference) {
   EXPECT_NE(network.summary.find(path), std::string::npos) << network.summary;
 }
 
+TEST(Checkpoint, ExportedWeightsKeepTheWarmStart) {
+  const std::string dir = tistsl::testing::scratch_dir("checkpoint_warm_start");
+  model::TisOptions options = model::TisOptions::small();
+  options.warm_start = 0.3;
+  model::TisStereo network(options);
+  export_weights(dir + "/w.safetensors", network);
+  EXPECT_DOUBLE_EQ(options_from_weights(dir + "/w.safetensors").warm_start, 0.3);
+  EXPECT_DOUBLE_EQ(
+      load_network(dir + "/w.safetensors", "", torch::kCPU).network->options().warm_start, 0.3);
+  // Files written before the option, and a value out of range, named with the file.
+  model::SafetensorsFile file = model::read_safetensors(dir + "/w.safetensors");
+  file.metadata.erase("warm_start");
+  EXPECT_DOUBLE_EQ(options_from_weights(file, "old.safetensors").warm_start, 0.0);
+  file.metadata["warm_start"] = "2";
+  try {
+    options_from_weights(file, "bad.safetensors");
+    FAIL() << "accepted warm_start 2";
+  } catch (const std::runtime_error& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "weights 'bad.safetensors': warm_start must be in [0, 1], got 2.000000");
+  }
+  file.metadata["warm_start"] = "half";
+  EXPECT_THROW(options_from_weights(file, "bad.safetensors"), std::runtime_error);
+}
+
 }  // namespace
 }  // namespace tistsl::stages

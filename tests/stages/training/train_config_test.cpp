@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -69,6 +70,22 @@ TEST(TrainConfig, KeyframeClipsNeedVideoAndEnterTheIdentity) {
   TrainConfig keyframes = plain;
   keyframes.keyframe_clips = true;
   EXPECT_THROW(check_resumable(training_identity_json(plain), keyframes, "ck"), std::runtime_error);
+}
+
+TEST(TrainConfig, WarmStartIsCheckedAndEntersTheIdentityOnlyWhenSet) {
+  TrainConfig c = base("i2v");
+  EXPECT_EQ(training_identity_json(c).find("warm_start"), std::string::npos);
+  for (const double good : {0.0, 0.5, 1.0}) {
+    c.warm_start = good;
+    EXPECT_EQ(error_of(c), "") << good;
+  }
+  EXPECT_NE(training_identity_json(c).find("\"warm_start\":1.0"), std::string::npos)
+      << training_identity_json(c);
+  EXPECT_THROW(check_resumable(training_identity_json(base("i2v")), c, "ck"), std::runtime_error);
+  for (const double bad : {-0.5, 1.5, std::nan("")}) {
+    c.warm_start = bad;
+    EXPECT_NE(error_of(c).find("--warm-start must be in [0, 1]"), std::string::npos) << bad;
+  }
 }
 
 TEST(TrainConfig, RejectsBadNumbers) {

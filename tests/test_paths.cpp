@@ -57,9 +57,8 @@ void remove_all_quietly(std::vector<fs::path>& dirs) {
 // ctest runs tests of one binary in parallel processes: the pid keeps their directories apart.
 fs::path fresh_dir(const std::string& name) {
   static std::atomic<int> counter{0};
-  const fs::path dir =
-      fs::path(binary_dir()) / "test_scratch" /
-      (name + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  const fs::path dir = fs::path(binary_dir()) / "test_scratch" /
+                       (name + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -83,28 +82,22 @@ class ScratchCleanup : public ::testing::EmptyTestEventListener {
   }
 };
 
+// Hands out a fresh directory that lives until the current test ends, or the program if
+// `whole_program` or outside a test (a static initialiser).
+std::string register_scratch(const std::string& name, bool whole_program) {
+  const fs::path dir = fresh_dir(name);
+  ScratchRegistry& scratch = registry();
+  const std::lock_guard<std::mutex> lock(scratch.mutex);
+  const bool in_test = ::testing::UnitTest::GetInstance()->current_test_info() != nullptr;
+  (whole_program || !in_test ? scratch.this_program : scratch.this_test).push_back(dir);
+  return dir.string();
+}
+
 }  // namespace
 
-std::string scratch_dir(const std::string& name) {
-  const fs::path dir = fresh_dir(name);
-  ScratchRegistry& scratch = registry();
-  const std::lock_guard<std::mutex> lock(scratch.mutex);
-  // Outside a test (a static initialiser) the directory lives as long as the program.
-  if (::testing::UnitTest::GetInstance()->current_test_info() != nullptr) {
-    scratch.this_test.push_back(dir);
-  } else {
-    scratch.this_program.push_back(dir);
-  }
-  return dir.string();
-}
+std::string scratch_dir(const std::string& name) { return register_scratch(name, false); }
 
-std::string program_scratch_dir(const std::string& name) {
-  const fs::path dir = fresh_dir(name);
-  ScratchRegistry& scratch = registry();
-  const std::lock_guard<std::mutex> lock(scratch.mutex);
-  scratch.this_program.push_back(dir);
-  return dir.string();
-}
+std::string program_scratch_dir(const std::string& name) { return register_scratch(name, true); }
 
 void install_scratch_cleanup() {
   ::testing::UnitTest::GetInstance()->listeners().Append(new ScratchCleanup);

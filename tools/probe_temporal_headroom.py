@@ -21,6 +21,10 @@ import struct
 import sys
 
 import numpy as np
+import torch
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import convert_igev_checkpoint as converter  # noqa: E402  (beside this file)
 
 
 def read_pfm(path):
@@ -97,21 +101,9 @@ def read_safetensors(path):
 
 
 def write_safetensors(path, tensors, metadata):
-    names = {np.dtype(v): k for k, v in SAFETENSORS_TYPES.items()}
-    header, blobs, offset = {}, [], 0
-    for key, array in tensors.items():
-        blob = np.ascontiguousarray(array).tobytes()
-        header[key] = {"dtype": names[array.dtype], "shape": list(array.shape),
-                       "data_offsets": [offset, offset + len(blob)]}
-        blobs.append(blob)
-        offset += len(blob)
-    if metadata is not None:
-        header["__metadata__"] = metadata
-    text = json.dumps(header).encode()
-    text += b" " * (-len(text) % 8)
-    with open(path + ".tmp", "wb") as f:
-        f.write(struct.pack("<Q", len(text)) + text + b"".join(blobs))
-    os.replace(path + ".tmp", path)
+    """The converter's atomic writer (tools/convert_igev_checkpoint.py), for numpy arrays."""
+    converter.write_atomically(
+        path, {key: torch.from_numpy(array) for key, array in tensors.items()}, metadata or {})
 
 
 def blend_fusion(in_path, out_path, alpha):
@@ -143,6 +135,6 @@ def main(argv):
 if __name__ == "__main__":
     try:
         sys.exit(main(sys.argv))
-    except (OSError, ValueError) as error:
+    except (OSError, ValueError, converter.ConversionError) as error:
         print(f"error: {error}", file=sys.stderr)
         sys.exit(1)

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <stdexcept>
+#include <type_traits>
 
 #include "model/weight_storage.h"
 #include "model/weights.h"
@@ -20,21 +21,22 @@ int64_t rows_of(const model::SafetensorsFile& file, const std::string& key,
   return it->second.size(0);
 }
 
-int64_t metadata_int(const model::SafetensorsFile& file, const std::string& key, int64_t fallback) {
-  const auto it = file.metadata.find(key);
-  return it == file.metadata.end() ? fallback : std::stoll(it->second);
-}
-
-double metadata_double(const model::SafetensorsFile& file, const std::string& key, double fallback,
+// A number in the file's metadata (`fallback` when absent); the whole text must be the number.
+template <typename Number>
+Number metadata_number(const model::SafetensorsFile& file, const std::string& key, Number fallback,
                        const std::string& path) {
   const auto it = file.metadata.find(key);
   if (it == file.metadata.end()) return fallback;
+  std::size_t used = 0;
   try {
-    return std::stod(it->second);
-  } catch (const std::exception&) {
-    throw std::runtime_error("weights '" + path + "': metadata " + key + " is not a number: '" +
-                             it->second + "'");
+    const Number value = std::is_integral_v<Number>
+                             ? static_cast<Number>(std::stoll(it->second, &used))
+                             : static_cast<Number>(std::stod(it->second, &used));
+    if (used == it->second.size()) return value;
+  } catch (const std::exception&) {  // not a number, or out of range: the error below
   }
+  throw std::runtime_error("weights '" + path + "': metadata " + key + " is not a number: '" +
+                           it->second + "'");
 }
 
 }  // namespace
@@ -50,10 +52,10 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
       file.tensors.count("context_zqr_convs." + std::to_string(options.n_gru_layers) + ".weight")) {
     ++options.n_gru_layers;
   }
-  options.max_disp = metadata_int(file, "max_disp", options.max_disp);
-  options.corr_levels = metadata_int(file, "corr_levels", options.corr_levels);
-  options.corr_radius = metadata_int(file, "corr_radius", options.corr_radius);
-  options.warm_start = metadata_double(file, "warm_start", options.warm_start, path);
+  options.max_disp = metadata_number(file, "max_disp", options.max_disp, path);
+  options.corr_levels = metadata_number(file, "corr_levels", options.corr_levels, path);
+  options.corr_radius = metadata_number(file, "corr_radius", options.corr_radius, path);
+  options.warm_start = metadata_number(file, "warm_start", options.warm_start, path);
   try {
     options.validate();
   } catch (const std::invalid_argument& error) {

@@ -1,5 +1,6 @@
 #include "model/options.h"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace tistsl::model {
@@ -44,6 +45,14 @@ void TisOptions::validate() const {
   }
   if (!(warm_start >= 0.0 && warm_start <= 1.0)) {
     throw std::invalid_argument("warm_start must be in [0, 1], got " + std::to_string(warm_start));
+  }
+  if (!(temporal_filter >= 0.0 && temporal_filter <= 1.0)) {
+    throw std::invalid_argument("temporal_filter must be in [0, 1], got " +
+                                std::to_string(temporal_filter));
+  }
+  if (!(temporal_filter_px > 0.0 && std::isfinite(temporal_filter_px))) {
+    throw std::invalid_argument("temporal_filter_px must be a positive number of pixels, got " +
+                                std::to_string(temporal_filter_px));
   }
   if (fusion_reduction < 1) {
     throw std::invalid_argument("fusion_reduction must be >= 1, got " +

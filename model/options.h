@@ -21,6 +21,13 @@ struct TisOptions {
   // its iterations from (1 - w) * its own initial disparity + w * the neighbour's final one, at
   // 1/4 resolution. 0 (the default) is the paper's model; no parameters depend on it.
   double warm_start = 0.0;
+  // Not in the paper (data/weights/README.md, "Fifth pilot"): in FVP and BVP, each output
+  // disparity d is blended per pixel with the neighbour frame's filtered final output p,
+  //   d' = d + g (p - d),   g = temporal_filter * exp(-((p - d) / temporal_filter_px)^2 / 2):
+  // a temporal filter that steadies what agrees with the previous frame and leaves alone what
+  // moved. It has no parameters and does not feed back into the iterations. 0 = the paper.
+  double temporal_filter = 0.0;
+  double temporal_filter_px = 1.0;  // full-resolution pixels
 
   // The official architecture (12,598,114 IGEV parameters).
   static TisOptions official();

@@ -160,12 +160,31 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
     result.prediction.iterations.push_back(
         upsample_disp(disp, update.mask_features, encoding.stem_2x));
   }
-  if (record_state) result.state.disparity = disp.detach();
+  if (previous != nullptr && options_.temporal_filter > 0.0) {
+    for (torch::Tensor& output : result.prediction.iterations) {
+      output = temporal_filter(output, previous->output);
+    }
+  }
+  if (record_state) {
+    result.state.disparity = disp.detach();
+    result.state.output = result.prediction.final().detach();
+  }
   if (outputs == Outputs::kTraining) {
     result.prediction.init_disparity =
         context_upsample(encoding.init_disp * 4.0, at_least_float32(encoding.spx_pred));
   }
   return result;
+}
+
+torch::Tensor TisStereoImpl::temporal_filter(const torch::Tensor& disparity,
+                                             const torch::Tensor& neighbour) const {
+  TORCH_CHECK(neighbour.defined(), "the temporal filter needs the neighbour frame's output");
+  TORCH_CHECK(neighbour.sizes() == disparity.sizes(), "the neighbour frame's output is ",
+              neighbour.sizes(), ", this frame's ", disparity.sizes());
+  const torch::Tensor difference = neighbour.to(disparity.scalar_type()) - disparity;
+  const torch::Tensor gate = options_.temporal_filter *
+                             torch::exp(-0.5 * (difference / options_.temporal_filter_px).square());
+  return disparity + gate * difference;
 }
 
 torch::Tensor TisStereoImpl::upsample_disp(const torch::Tensor& disp,

@@ -28,10 +28,12 @@ enum class Outputs { kInference, kTraining };
 // The hidden states that entered one frame's GRUs, after fusion, at every iteration:
 // hidden[iteration][level], level 0 = 1/4. The next frame (FVP) fuses them at the same iteration.
 // `disparity` is the frame's final disparity at 1/4 resolution, in 1/4 pixels, without gradient:
-// the next frame's warm start (TisOptions::warm_start).
+// the next frame's warm start (TisOptions::warm_start). `output` is its final full-resolution
+// disparity after the temporal filter, without gradient: the next frame's filter reference.
 struct TemporalState {
   std::vector<std::vector<torch::Tensor>> hidden;
   torch::Tensor disparity;
+  torch::Tensor output;
   bool empty() const { return hidden.empty(); }
 };
 
@@ -128,6 +130,8 @@ class TisStereoImpl : public torch::nn::Module {
                               const torch::Tensor& stem_2x);
   void encode_context(const torch::Tensor& image, FrameEncoding& encoding, Trace* trace);
   void fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other);
+  torch::Tensor temporal_filter(const torch::Tensor& disparity,
+                                const torch::Tensor& neighbour) const;
 
   TisOptions options_;
 };

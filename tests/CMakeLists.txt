@@ -96,6 +96,7 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
   model/parity_test.cpp
   model/modes_test.cpp
   model/warm_start_test.cpp
+  model/temporal_filter_test.cpp
   model/loss_test.cpp
   model/ema_test.cpp
   model/safetensors_test.cpp

@@ -10,6 +10,15 @@
       sample falls outside the image keep d_t. Evaluating OUT_DIR with `tistsl eval` bounds what
       a temporal fusion that knew the motion could buy over the model's own predictions.
 
+  probe_temporal_headroom.py gate PRED_DIR OUT_DIR WEIGHT SIGMA_PX
+      The model's FVP temporal filter (TisOptions::temporal_filter), applied offline: no flow,
+      each pixel blended with the previous filtered frame by a weight that falls with their
+      difference:  g = WEIGHT * exp(-((d_t - d~_{t-1}) / SIGMA_PX)^2 / 2),
+                   d~_t = d_t + g * (d~_{t-1} - d_t).
+      Because the filter does not feed back into the network, this applied to FVP output of
+      weights without the filter equals FVP output of the same weights with it: a way to choose
+      WEIGHT and SIGMA_PX without re-running the network.
+
   probe_temporal_headroom.py blend IN.safetensors OUT.safetensors ALPHA
       Rewrites each temporal fusion's 1x1 conv_f so that its diagonal reads ALPHA of the
       neighbour's hidden state and 1 - ALPHA of the frame's own: a training-free test of whether
@@ -81,6 +90,21 @@ def oracle_filter(pred_dir, flow_dir, out_dir, beta):
         previous = disparity
 
 
+def gated_filter(pred_dir, out_dir, weight, sigma):
+    if not (0 <= weight <= 1) or not sigma > 0:
+        raise ValueError(f"gate: WEIGHT must be in [0, 1] and SIGMA_PX > 0, got {weight}, {sigma}")
+    os.makedirs(out_dir, exist_ok=True)
+    previous = None
+    for name in sorted(n for n in os.listdir(pred_dir) if n.endswith(".pfm")):
+        disparity = read_pfm(os.path.join(pred_dir, name))
+        if previous is not None:
+            difference = previous - disparity
+            gate = weight * np.exp(-0.5 * (difference / sigma) ** 2)
+            disparity = (disparity + gate * difference).astype(np.float32)
+        write_pfm(os.path.join(out_dir, name), disparity)
+        previous = disparity
+
+
 SAFETENSORS_TYPES = {"F32": np.float32, "F16": np.float16, "I8": np.int8, "I64": np.int64}
 
 
@@ -124,6 +148,8 @@ def blend_fusion(in_path, out_path, alpha):
 def main(argv):
     if len(argv) == 6 and argv[1] == "filter":
         oracle_filter(argv[2], argv[3], argv[4], float(argv[5]))
+    elif len(argv) == 6 and argv[1] == "gate":
+        gated_filter(argv[2], argv[3], float(argv[4]), float(argv[5]))
     elif len(argv) == 5 and argv[1] == "blend":
         blend_fusion(argv[2], argv[3], float(argv[4]))
     else:

@@ -25,9 +25,18 @@
 # Every stage: batch 1, clips of 4, crop 128x160, 8 GRU iterations, EMA momentum 0.9, fusion at
 # 30 x lr, one photometric draw per student frame.
 #
+# The fifth pilot (data/weights/README.md, "Fifth pilot") compares, from the cooled-down baseline
+# BL3 and with one training seed per pair (SEEDS, default "21 22"):
+#   N<s>   I2V --no-video, 60 steps at lr 2e-5: the baseline (Table III row 1);
+#   T<s>   I2V with video and keyframe clips, the same steps and lr, with the FVP/BVP temporal
+#          filter (FILTER weight, FILTER_PX sigma; not in the paper) trained in;
+#   TV<s>  V2V from T<s> with keyframe clips, 40 steps at lr 1e-5 (ST-CFM eps 10, tau 1).
+#
 # usage: tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
-# 80 minutes on an idle 2-core machine. Stages whose weights exist are skipped, interrupted ones
-# resume; P=FILE starts from other weights.
+# 80 minutes on an idle 2-core machine for the second pilot, 60 for the fifth. Stages whose
+# weights exist are skipped, interrupted ones resume; P=FILE starts from other weights;
+# STAGES="B BL1 ..." runs only the named ones (default: all; "fifth" = B BL1 BL2 BL3 and the
+# fifth pilot's N, T, TV for each seed).
 set -euo pipefail
 
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -54,9 +63,17 @@ done
 data="$(ls -d "$work"/train/v* "$work"/source/s* | paste -sd,)"
 labels="$(ls -d "$work"/train/v* "$work"/source_full/s* | paste -sd,)"
 
+seeds="${SEEDS:-21 22}"
+selected="${STAGES:-all}"
+if [ "$selected" = fifth ]; then
+  selected="B BL1 BL2 BL3"
+  for s in $seeds; do selected+=" N$s T$s TV$s"; done
+fi
+
 stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
   local name="$1" kind="$2" init="$3" seed="$4" steps="$5"
   shift 5
+  [ "$selected" = all ] || [[ " $selected " == *" $name "* ]] || return 0
   [ -f "$work/runs/$name/weights.safetensors" ] && return 0
   local resume=()
   [ -f "$work/runs/$name/checkpoint.safetensors" ] && resume=(--resume)
@@ -73,4 +90,11 @@ stage BL1 i2v "$work/runs/B/weights.safetensors" 2 150 --no-video
 stage BL2 i2v "$work/runs/BL1/weights.safetensors" 3 80 --no-video --lr 5e-5
 DATA="$labels" stage S pretrain "$work/runs/K/weights.safetensors" 4 60 "${video[@]}" --lr 2e-5
 DATA="$labels" stage BL3 pretrain "$work/runs/BL2/weights.safetensors" 4 60 --lr 2e-5
-echo "weights: $work/runs/{B,K,V,BL1,BL2,S,BL3}/weights.safetensors"
+filter=(--temporal-filter "${FILTER:-0.5}" --temporal-filter-px "${FILTER_PX:-1}")
+bl3="$work/runs/BL3/weights.safetensors"
+for s in $seeds; do
+  stage "N$s" i2v "$bl3" "$s" 60 --no-video --lr 2e-5
+  stage "T$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5
+  stage "TV$s" v2v "$work/runs/T$s/weights.safetensors" "$s" 40 "${video[@]}" --lr 1e-5
+done
+echo "weights: $work/runs/*/weights.safetensors"

@@ -56,6 +56,9 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
   options.corr_levels = metadata_number(file, "corr_levels", options.corr_levels, path);
   options.corr_radius = metadata_number(file, "corr_radius", options.corr_radius, path);
   options.warm_start = metadata_number(file, "warm_start", options.warm_start, path);
+  options.temporal_filter = metadata_number(file, "temporal_filter", options.temporal_filter, path);
+  options.temporal_filter_px =
+      metadata_number(file, "temporal_filter_px", options.temporal_filter_px, path);
   try {
     options.validate();
   } catch (const std::invalid_argument& error) {
@@ -65,12 +68,17 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
 }
 
 std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options) {
-  char warm_start[32];
-  std::snprintf(warm_start, sizeof warm_start, "%.17g", options.warm_start);
+  const auto exact = [](double value) {  // round-trips through std::stod
+    char text[32];
+    std::snprintf(text, sizeof text, "%.17g", value);
+    return std::string(text);
+  };
   return {{"max_disp", std::to_string(options.max_disp)},
           {"corr_levels", std::to_string(options.corr_levels)},
           {"corr_radius", std::to_string(options.corr_radius)},
-          {"warm_start", warm_start}};
+          {"warm_start", exact(options.warm_start)},
+          {"temporal_filter", exact(options.temporal_filter)},
+          {"temporal_filter_px", exact(options.temporal_filter_px)}};
 }
 
 model::TisOptions options_from_weights(const std::string& path) {

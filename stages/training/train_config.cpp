@@ -80,6 +80,11 @@ void validate(const TrainConfig& c) {
           "--fusion-lr-scale must be in (0, 1000], got " + std::to_string(c.fusion_lr_scale));
   require(c.warm_start == -1.0 || (c.warm_start >= 0 && c.warm_start <= 1),
           "--warm-start must be in [0, 1], got " + std::to_string(c.warm_start));
+  require(c.temporal_filter == -1.0 || (c.temporal_filter >= 0 && c.temporal_filter <= 1),
+          "--temporal-filter must be in [0, 1], got " + std::to_string(c.temporal_filter));
+  require(c.temporal_filter_px == -1.0 ||
+              (std::isfinite(c.temporal_filter_px) && c.temporal_filter_px > 0),
+          "--temporal-filter-px must be > 0, got " + std::to_string(c.temporal_filter_px));
   require(c.momentum >= 0 && c.momentum <= 1,
           "--momentum must be in [0, 1], got " + std::to_string(c.momentum));
   require(std::isfinite(c.eps) && c.eps > 0, "--eps must be finite and > 0");
@@ -151,6 +156,8 @@ std::string training_identity_json(const TrainConfig& c) {
   if (c.frame_augment) identity["frame_augment"] = true;
   if (c.keyframe_clips) identity["keyframe_clips"] = true;
   if (c.warm_start >= 0) identity["warm_start"] = c.warm_start;
+  if (c.temporal_filter >= 0) identity["temporal_filter"] = c.temporal_filter;
+  if (c.temporal_filter_px > 0) identity["temporal_filter_px"] = c.temporal_filter_px;
   if (c.float64) identity["float64"] = true;
   if (c.world_size > 1) identity["world_size"] = c.world_size;
   return identity.dump();

@@ -49,6 +49,10 @@ struct TrainConfig {
   // recipe the fusion only ever learns from pseudo labels of the image mode, which carry no
   // reason to use the neighbour's state; this term gives it the exact labels of the keyframes.
   bool keyframe_clips = false;
+  // TisOptions::temporal_filter and temporal_filter_px (FVP/BVP, not in the paper); -1 = the
+  // architecture's own.
+  double temporal_filter = -1.0;
+  double temporal_filter_px = -1.0;
   uint64_t seed = 0;               // data order, augmentation and random initialisation
   int threads = 0;                 // LibTorch intra-op threads; 0 = every core
   std::string device = "cpu";      // cpu | cuda | cuda:N

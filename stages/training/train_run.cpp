@@ -44,6 +44,8 @@ model::TisOptions architecture(const TrainConfig& config) {
                               : !config.init.empty() ? options_from_weights(config.init)
                                                      : model::TisOptions::official();
   if (config.warm_start >= 0) options.warm_start = config.warm_start;
+  if (config.temporal_filter >= 0) options.temporal_filter = config.temporal_filter;
+  if (config.temporal_filter_px > 0) options.temporal_filter_px = config.temporal_filter_px;
   return options;
 }
 
@@ -104,10 +106,14 @@ void write_config(const RunFiles& files, const TrainConfig& config, const Datase
   json["data_summary"] = describe(dataset);
   json["device"] = config.device;
   json["threads"] = config.threads;
-  json["architecture"] = {
-      {"hidden_dims", options.hidden_dims}, {"n_gru_layers", options.n_gru_layers},
-      {"max_disp", options.max_disp},       {"corr_levels", options.corr_levels},
-      {"corr_radius", options.corr_radius}, {"warm_start", options.warm_start}};
+  json["architecture"] = {{"hidden_dims", options.hidden_dims},
+                          {"n_gru_layers", options.n_gru_layers},
+                          {"max_disp", options.max_disp},
+                          {"corr_levels", options.corr_levels},
+                          {"corr_radius", options.corr_radius},
+                          {"warm_start", options.warm_start},
+                          {"temporal_filter", options.temporal_filter},
+                          {"temporal_filter_px", options.temporal_filter_px}};
   const std::string text = json.dump(2) + "\n";
   write_binary_file_atomic(files.config, "training config", text.data(), text.size());
 }

@@ -47,6 +47,26 @@ def test_filter(probe, work):
     assert np.array_equal(filtered[:, :2], (xs - 2 + noise)[:, :2])
 
 
+def test_gate(probe, work):
+    # Frame 1 differs from frame 0 by 0 px (left third), 1 px (middle) and 10 px (right third).
+    pred, out = os.path.join(work, "pred"), os.path.join(work, "out")
+    os.makedirs(pred)
+    d0 = np.full((2, 6), 5.0, np.float32)
+    d1 = d0 + np.array([0, 0, 1, 1, 10, 10], np.float32)
+    probe.write_pfm(os.path.join(pred, "frame_000000.pfm"), d0)
+    probe.write_pfm(os.path.join(pred, "frame_000001.pfm"), d1)
+    probe.gated_filter(pred, out, 0.5, 1.0)
+    filtered = probe.read_pfm(os.path.join(out, "frame_000001.pfm"))
+    assert np.array_equal(probe.read_pfm(os.path.join(out, "frame_000000.pfm")), d0)
+    # g = 0.5 exp(-1/2) at 1 px: 6 - 0.5 * 0.60653 = 5.69673; at 10 px g ~ 1e-22: unchanged.
+    assert np.allclose(filtered[0], [5, 5, 5.696735, 5.696735, 15, 15], atol=1e-5), filtered
+    try:
+        probe.gated_filter(pred, out, 0.5, 0.0)
+        raise AssertionError("a zero sigma was accepted")
+    except ValueError as error:
+        assert "SIGMA_PX > 0" in str(error)
+
+
 def test_blend(probe, work):
     channels = 2
     weight = np.zeros((channels, 2 * channels, 1, 1), np.float32)
@@ -84,7 +104,7 @@ def test_refusals(probe, work):
 def main(argv):
     probe = load_probe(argv[1])
     failed = 0
-    for test in (test_filter, test_blend, test_refusals):
+    for test in (test_filter, test_gate, test_blend, test_refusals):
         with tempfile.TemporaryDirectory() as work:
             try:
                 test(probe, work)

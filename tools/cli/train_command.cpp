@@ -172,6 +172,13 @@ void add_train_command(CLI::App& app) {
   command->add_option("--warm-start", c.warm_start,
                       "FVP/BVP: share of the neighbour's final disparity in each frame's starting "
                       "disparity, 0..1 (not in the paper; default: that of --init, else 0)");
+  command->add_option("--temporal-filter", c.temporal_filter,
+                      "FVP/BVP: weight of the neighbour's filtered output in each frame's output "
+                      "where the two agree, 0..1 (not in the paper; default: that of --init, "
+                      "else 0)");
+  command->add_option("--temporal-filter-px", c.temporal_filter_px,
+                      "FVP/BVP: the difference, px, at which the temporal filter's weight falls "
+                      "to exp(-1/2) of --temporal-filter (default: that of --init, else 1)");
   add_ablation_flags(command, *args);
   add_run_options(command, c);
   add_distributed_options(command, *args);

@@ -14,16 +14,20 @@ namespace {
 using Reader = ConfigReader;
 
 // The TrainConfig keys a protocol's training config may set.
+// clang-format off
 const std::set<std::string> kTrainKeys = {
     "batch",     "clip",         "crop",          "iters",
     "lr",        "weight_decay", "momentum",      "fusion_lr_scale",
     "eps",       "tau",          "no_video",      "no_fvp",
     "no_stcfm",  "augment",      "frame_augment", "keyframe_clips",
     "seed",      "threads",      "device",        "checkpoint_every",
-    "log_every", "warm_start"};
+    "log_every", "warm_start",   "temporal_filter", "temporal_filter_px"};
+// clang-format on
 
 void read_train_keys(const Reader& r, stages::TrainConfig& c) {
   r.get("warm_start", c.warm_start);
+  r.get("temporal_filter", c.temporal_filter);
+  r.get("temporal_filter_px", c.temporal_filter_px);
   r.get_int("batch", c.batch, 1);
   r.get_int("clip", c.clip, 1);
   if (r.has("crop")) {

@@ -153,5 +153,33 @@ TEST(Checkpoint, ExportedWeightsKeepTheWarmStart) {
   EXPECT_THROW(options_from_weights(file, "bad.safetensors"), std::runtime_error);
 }
 
+TEST(Checkpoint, ExportedWeightsKeepTheTemporalFilter) {
+  const std::string dir = tistsl::testing::scratch_dir("checkpoint_temporal_filter");
+  model::TisOptions options = model::TisOptions::small();
+  options.temporal_filter = 0.4;
+  options.temporal_filter_px = 1.7;
+  model::TisStereo network(options);
+  export_weights(dir + "/w.safetensors", network);
+  const model::TisOptions loaded =
+      load_network(dir + "/w.safetensors", "", torch::kCPU).network->options();
+  EXPECT_DOUBLE_EQ(loaded.temporal_filter, 0.4);
+  EXPECT_DOUBLE_EQ(loaded.temporal_filter_px, 1.7);
+  // Files written before the option load as the paper's model; bad values name the file.
+  model::SafetensorsFile file = model::read_safetensors(dir + "/w.safetensors");
+  file.metadata.erase("temporal_filter");
+  file.metadata.erase("temporal_filter_px");
+  EXPECT_DOUBLE_EQ(options_from_weights(file, "old.safetensors").temporal_filter, 0.0);
+  EXPECT_DOUBLE_EQ(options_from_weights(file, "old.safetensors").temporal_filter_px, 1.0);
+  file.metadata["temporal_filter_px"] = "0";
+  try {
+    options_from_weights(file, "bad.safetensors");
+    FAIL() << "accepted temporal_filter_px 0";
+  } catch (const std::runtime_error& error) {
+    EXPECT_EQ(std::string(error.what()),
+              "weights 'bad.safetensors': temporal_filter_px must be a positive number of "
+              "pixels, got 0.000000");
+  }
+}
+
 }  // namespace
 }  // namespace tistsl::stages

@@ -88,6 +88,27 @@ TEST(TrainConfig, WarmStartIsCheckedAndEntersTheIdentityOnlyWhenSet) {
   }
 }
 
+TEST(TrainConfig, TemporalFilterIsCheckedAndEntersTheIdentityOnlyWhenSet) {
+  TrainConfig c = base("i2v");
+  EXPECT_EQ(training_identity_json(c).find("temporal_filter"), std::string::npos);
+  c.temporal_filter = 0.5;
+  c.temporal_filter_px = 2.0;
+  EXPECT_EQ(error_of(c), "");
+  const std::string identity = training_identity_json(c);
+  EXPECT_NE(identity.find("\"temporal_filter\":0.5"), std::string::npos) << identity;
+  EXPECT_NE(identity.find("\"temporal_filter_px\":2.0"), std::string::npos) << identity;
+  EXPECT_THROW(check_resumable(training_identity_json(base("i2v")), c, "ck"), std::runtime_error);
+  for (const double bad : {-0.5, 1.5, std::nan("")}) {
+    c.temporal_filter = bad;
+    EXPECT_NE(error_of(c).find("--temporal-filter must be in [0, 1]"), std::string::npos) << bad;
+  }
+  c.temporal_filter = 0.5;
+  for (const double bad : {0.0, -2.0, std::nan("")}) {
+    c.temporal_filter_px = bad;
+    EXPECT_NE(error_of(c).find("--temporal-filter-px must be > 0"), std::string::npos) << bad;
+  }
+}
+
 TEST(TrainConfig, RejectsBadNumbers) {
   const auto with = [](auto change) {
     TrainConfig c = base("v2v");

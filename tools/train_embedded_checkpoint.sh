@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Trains the embedded checkpoint (data/weights/) with the project's own commands: synthetic
-# training video, then pretrain -> I2V -> V2V on the small preset, sized to about an hour on a
-# 2-core CPU. The paper's settings are kept where the CPU allows (AdamW, one-cycle lr 2e-4,
+# Trains the source-domain model P (data/weights/source_pretrained_int8.safetensors, the embedded
+# checkpoint until the fifth pilot; tools/train_target_checkpoint.sh trains today's from it) with
+# the project's own commands: clean synthetic training video, then pretrain -> I2V -> V2V on the
+# small preset, sized to about an hour on a 2-core CPU. The paper's settings are kept where the CPU allows (AdamW, one-cycle lr 2e-4,
 # clips of 4, ST-CFM eps 10 / tau 1); what is cut for time is said where it is cut.
 #
 # usage: tools/train_embedded_checkpoint.sh [WORK_DIR]   (default: out/embedded_training)

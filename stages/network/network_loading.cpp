@@ -68,9 +68,13 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
 }
 
 std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options) {
-  const auto exact = [](double value) {  // round-trips through std::stod
+  // 6, 15 or 17 significant digits: the first that std::stod reads back exactly.
+  const auto exact = [](double value) {
     char text[32];
-    std::snprintf(text, sizeof text, "%.17g", value);
+    for (const int digits : {6, 15, 17}) {
+      std::snprintf(text, sizeof text, "%.*g", digits, value);
+      if (std::stod(text) == value) break;
+    }
     return std::string(text);
   };
   return {{"max_disp", std::to_string(options.max_disp)},

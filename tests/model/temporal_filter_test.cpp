@@ -8,46 +8,31 @@
 #include <stdexcept>
 
 #include "model/tis_stereo.h"
+#include "tests/model/two_frames.h"
 
 namespace tistsl::model {
 namespace {
 
 constexpr int64_t kIters = 2;
 
-torch::Tensor random_image() { return torch::rand({1, 3, 64, 96}) * 255; }
-
-double max_diff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (a - b).abs().max().item<double>();
-}
+using testing::max_diff;
+using testing::random_image;
 
 TisStereo network_with(double weight, double sigma_px = 1.0) {
-  TisOptions options = TisOptions::small();
-  options.temporal_filter = weight;
-  options.temporal_filter_px = sigma_px;
-  torch::manual_seed(0);  // the same weights for every filter setting
-  TisStereo network(options);
-  network->eval();
-  return network;
+  return testing::seeded_small_network([&](TisOptions& o) {
+    o.temporal_filter = weight;
+    o.temporal_filter_px = sigma_px;
+  });
 }
 
-class TemporalFilter : public ::testing::Test {
+class TemporalFilter : public testing::TwoFrames {
  protected:
-  void SetUp() override {
-    left_a_ = random_image();
-    right_a_ = random_image();
-    left_b_ = random_image();
-    right_b_ = random_image();
-  }
-
   FramePrediction frame_a(TisStereo& network) {
     return network->forward_frame(left_a_, right_a_, nullptr, kIters);
   }
   FramePrediction frame_b(TisStereo& network, const TemporalState& neighbour) {
     return network->forward_frame(left_b_, right_b_, &neighbour, kIters);
   }
-
-  torch::NoGradGuard no_grad_;
-  torch::Tensor left_a_, right_a_, left_b_, right_b_;
 };
 
 TEST_F(TemporalFilter, StateCarriesTheFinalFullResolutionOutput) {

@@ -7,36 +7,22 @@
 #include <stdexcept>
 
 #include "model/tis_stereo.h"
+#include "tests/model/two_frames.h"
 
 namespace tistsl::model {
 namespace {
 
 constexpr int64_t kIters = 2;
 
-torch::Tensor random_image() { return torch::rand({1, 3, 64, 96}) * 255; }
-
-double max_diff(const torch::Tensor& a, const torch::Tensor& b) {
-  return (a - b).abs().max().item<double>();
-}
+using testing::max_diff;
+using testing::random_image;
 
 TisStereo network_with(double warm_start) {
-  TisOptions options = TisOptions::small();
-  options.warm_start = warm_start;
-  torch::manual_seed(0);  // the same weights for every warm_start
-  TisStereo network(options);
-  network->eval();
-  return network;
+  return testing::seeded_small_network([&](TisOptions& o) { o.warm_start = warm_start; });
 }
 
-class WarmStart : public ::testing::Test {
+class WarmStart : public testing::TwoFrames {
  protected:
-  void SetUp() override {
-    left_a_ = random_image();
-    right_a_ = random_image();
-    left_b_ = random_image();
-    right_b_ = random_image();
-  }
-
   // Frame B after `neighbour` (the fusion is at identity, so only the warm start can differ).
   torch::Tensor frame_b(TisStereo& network, const TemporalState& neighbour) {
     return network->forward_frame(left_b_, right_b_, &neighbour, kIters).prediction.final();
@@ -45,9 +31,6 @@ class WarmStart : public ::testing::Test {
   torch::Tensor own_init_disparity(TisStereo& network) {
     return network->encode(left_b_, right_b_, Outputs::kInference).init_disp;
   }
-
-  torch::NoGradGuard no_grad_;
-  torch::Tensor left_a_, right_a_, left_b_, right_b_;
 };
 
 TEST_F(WarmStart, StateCarriesTheFinalQuarterResolutionDisparity) {

@@ -166,6 +166,8 @@ TEST(Checkpoint, ExportedWeightsKeepTheTemporalFilter) {
   EXPECT_DOUBLE_EQ(loaded.temporal_filter_px, 1.7);
   // Files written before the option load as the paper's model; bad values name the file.
   model::SafetensorsFile file = model::read_safetensors(dir + "/w.safetensors");
+  EXPECT_EQ(file.metadata.at("temporal_filter"), "0.4");  // readable, and exact
+  EXPECT_EQ(file.metadata.at("temporal_filter_px"), "1.7");
   file.metadata.erase("temporal_filter");
   file.metadata.erase("temporal_filter_px");
   EXPECT_DOUBLE_EQ(options_from_weights(file, "old.safetensors").temporal_filter, 0.0);

@@ -66,8 +66,7 @@ TEST_F(TemporalFilter, BlendsByAWeightThatFallsWithTheDifference) {
   const torch::Tensor offset = torch::linspace(0, 12, d.numel()).reshape(d.sizes());
   neighbour.output = d + offset;
   const torch::Tensor out = frame_b(filtered, neighbour).prediction.final();
-  const torch::Tensor expected =
-      d + weight * torch::exp(-0.5 * (offset / sigma).square()) * offset;
+  const torch::Tensor expected = d + weight * torch::exp(-0.5 * (offset / sigma).square()) * offset;
   EXPECT_LT(max_diff(out, expected), 1e-4);
   EXPECT_LT((out - d).abs().max().item<double>(), weight * sigma * std::exp(-0.5) + 1e-4);
   // Where the two agree exactly, and where they differ by 6 sigma, the output is the frame's own.
@@ -94,10 +93,10 @@ TEST_F(TemporalFilter, FiltersEveryTrainingIterationAndNotTheInitialDisparity) {
   TisStereo plain = network_with(0.0);
   TisStereo filtered = network_with(0.7, 3.0);
   const FramePrediction a = frame_a(plain);
-  const Prediction p = plain->forward_frame(left_b_, right_b_, &a.state, kIters,
-                                            Outputs::kTraining).prediction;
-  const Prediction f = filtered->forward_frame(left_b_, right_b_, &a.state, kIters,
-                                               Outputs::kTraining).prediction;
+  const Prediction p =
+      plain->forward_frame(left_b_, right_b_, &a.state, kIters, Outputs::kTraining).prediction;
+  const Prediction f =
+      filtered->forward_frame(left_b_, right_b_, &a.state, kIters, Outputs::kTraining).prediction;
   ASSERT_EQ(f.iterations.size(), static_cast<size_t>(kIters));
   EXPECT_TRUE(torch::equal(p.init_disparity, f.init_disparity));
   for (int64_t itr = 0; itr < kIters; ++itr) {

@@ -233,6 +233,14 @@ std::vector<Prediction> TisStereoImpl::forward_clip(const torch::Tensor& left,
   return predictions;
 }
 
+void TisStereoImpl::set_temporal_filter(double weight, double sigma_px) {
+  TisOptions changed = options_;
+  changed.temporal_filter = weight;
+  changed.temporal_filter_px = sigma_px;
+  changed.validate();
+  options_ = std::move(changed);
+}
+
 void TisStereoImpl::freeze_batchnorm2d() {
   for (auto& module : modules(/*include_self=*/false)) {
     if (auto* bn = module->as<nn::BatchNorm2d>()) bn->eval();

@@ -105,6 +105,9 @@ class TisStereoImpl : public torch::nn::Module {
   int64_t igev_parameter_count() const;    // 12,598,114 for the official options
   int64_t fusion_parameter_count() const;  // the temporal fusion modules
   const TisOptions& options() const { return options_; }
+  // The temporal filter has no parameters, so a loaded network may run with another one. Throws
+  // std::invalid_argument as TisOptions::validate() does.
+  void set_temporal_filter(double weight, double sigma_px);
 
   ContextEncoder cnet{nullptr};
   UpdateBlock update_block{nullptr};

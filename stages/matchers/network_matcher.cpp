@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <cstdio>
 #include <stdexcept>
 
 #include "stages/matchers/network_matcher_model.h"
@@ -79,6 +80,8 @@ NetworkMatcherOptions network_matcher_options_from(const StageOptions& s) {
     throw std::invalid_argument("--mode must be ip, fvp or bidirectional, got '" + mode + "'");
   }
   o.temporal = mode != "ip";
+  o.temporal_filter = s.get_double("temporal_filter", o.temporal_filter);
+  o.temporal_filter_px = s.get_double("temporal_filter_px", o.temporal_filter_px);
   return o;
 }
 
@@ -96,6 +99,15 @@ std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions
   }
   LoadedNetwork loaded = o.weights.empty() ? random_network(o.preset, device)
                                            : load_network(o.weights, o.preset, device);
+  if (o.temporal_filter != -1 || o.temporal_filter_px != -1) {
+    const model::TisOptions& own = loaded.network->options();
+    const double weight = o.temporal_filter != -1 ? o.temporal_filter : own.temporal_filter;
+    const double sigma = o.temporal_filter_px != -1 ? o.temporal_filter_px : own.temporal_filter_px;
+    loaded.network->set_temporal_filter(weight, sigma);  // validates: one line naming the rule
+    char text[96];
+    std::snprintf(text, sizeof text, "; temporal filter %g, %g px (requested)", weight, sigma);
+    loaded.summary += text;
+  }
   return create_network_matcher(std::move(loaded.network), o, loaded.summary);
 }
 

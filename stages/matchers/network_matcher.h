@@ -19,10 +19,14 @@ struct NetworkMatcherOptions {
   std::string device = "cpu";      // "cpu" | "cuda" | "cuda:N"
   std::string precision = "fp32";  // fp32 | bf16 | auto (stages/network/precision.h)
   bool temporal = true;  // FVP: each frame fuses the states of the frame before; false = IP
+  // TisOptions::temporal_filter / temporal_filter_px instead of the weights' own; -1 = theirs.
+  double temporal_filter = -1;
+  double temporal_filter_px = -1;
 };
 
-// Keys "weights", "random_weights", "preset", "iters", "device", "precision" and "mode"
-// (ip | fvp; "bidirectional" means fvp, the graph runs the backward branch). Throws
+// Keys "weights", "random_weights", "preset", "iters", "device", "precision", "mode"
+// (ip | fvp; "bidirectional" means fvp, the graph runs the backward branch), "temporal_filter"
+// and "temporal_filter_px". Throws
 // std::invalid_argument naming the key and the rule.
 NetworkMatcherOptions network_matcher_options_from(const StageOptions& options);
 

@@ -116,6 +116,18 @@ TEST_F(TemporalFilter, BackwardIsStillForwardOnTheReversedClip) {
   for (int64_t t = 0; t < 3; ++t) EXPECT_LT(max_diff(bvp[t].final(), fvp[2 - t].final()), 1e-5);
 }
 
+TEST_F(TemporalFilter, ALoadedNetworkCanRunAnotherFilter) {
+  TisStereo plain = network_with(0.0);
+  TisStereo changed = network_with(0.0);
+  changed->set_temporal_filter(0.5, 2.0);
+  TisStereo filtered = network_with(0.5, 2.0);
+  const FramePrediction a = frame_a(plain);
+  EXPECT_TRUE(torch::equal(frame_b(changed, a.state).prediction.final(),
+                           frame_b(filtered, a.state).prediction.final()));
+  EXPECT_THROW(changed->set_temporal_filter(1.5, 2.0), std::invalid_argument);
+  EXPECT_EQ(changed->options().temporal_filter, 0.5);  // a rejected value changes nothing
+}
+
 TEST(TemporalFilterOptions, BadValuesAreRejected) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();

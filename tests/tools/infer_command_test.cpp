@@ -228,5 +228,46 @@ TEST(InferCommand, MatcherTisWithoutWeightsRunsTheEmbeddedCheckpointAsBenchDoes)
   EXPECT_EQ(j["summary"], run["matcher"]["summary"]);
 }
 
+// --temporal-filter overrides the weights' own filter for one run: the embedded checkpoint's
+// (0.6, 4 px) given explicitly changes nothing, 0 gives the paper's FVP, which differs from the
+// second frame on; the run says so, and a bad value is one line naming the rule.
+TEST(InferCommand, TemporalFilterFlagsOverrideTheWeightsOwn) {
+  const std::string video = synthetic_directory("infer_temporal_filter", 64, 64, 3);
+  const std::string out = tistsl::testing::scratch_dir("infer_temporal_filter_out");
+  const auto run = [&](const std::string& name, const std::string& flags) {
+    const CommandResult result =
+        run_tistsl("infer " + video + " --iters 2 --no-vis --no-video " +
+                   "--precision fp32 --threads 2 --out " + out + "/" + name + " " + flags);
+    EXPECT_EQ(result.status, 0) << result.output;
+    std::vector<cv::Mat> frames;
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(out + "/" + name + "/disparity")) {
+      names.push_back(entry.path().string());
+    }
+    std::sort(names.begin(), names.end());
+    for (const std::string& path : names) frames.push_back(stages::read_pfm(path));
+    return frames;
+  };
+  const std::vector<cv::Mat> own = run("own", "");
+  const std::vector<cv::Mat> same = run("same", "--temporal-filter 0.6 --temporal-filter-px 4");
+  const std::vector<cv::Mat> paper = run("paper", "--temporal-filter 0");
+  ASSERT_EQ(own.size(), 3u);
+  ASSERT_EQ(same.size(), 3u);
+  ASSERT_EQ(paper.size(), 3u);
+  for (int t = 0; t < 3; ++t) EXPECT_EQ(cv::norm(own[t], same[t], cv::NORM_INF), 0.0) << t;
+  EXPECT_EQ(cv::norm(own[0], paper[0], cv::NORM_INF), 0.0);  // the first frame has no neighbour
+  EXPECT_GT(cv::norm(own[2], paper[2], cv::NORM_INF), 1e-4);
+  const nlohmann::json paper_run = read_json(out + "/paper/run.json");
+  EXPECT_NE(paper_run["matcher"]["summary"].get<std::string>().find(
+                "temporal filter 0, 4 px (requested)"),
+            std::string::npos)
+      << paper_run.dump();
+  const CommandResult bad =
+      run_tistsl("infer " + video + " --temporal-filter 2 --no-video --out " + out + "/bad");
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.output.find("temporal_filter must be in [0, 1], got 2"), std::string::npos)
+      << bad.output;
+}
+
 }  // namespace
 }  // namespace tistsl::tools

@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <cstdio>
 #include <filesystem>
 
 #include "stages/network/precision.h"
@@ -27,6 +28,11 @@ void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& c
                 "fp32 | bf16 | auto (bf16 where the device has it natively)")
       ->capture_default_str();
   c->add_option("--device", f.device, "cpu | cuda | cuda:N")->capture_default_str();
+  c->add_option("--temporal-filter", f.temporal_filter,
+                "tis FVP/BVP: the temporal filter's weight, 0..1 (0 = the paper's modes; default: "
+                "the weights' own)");
+  c->add_option("--temporal-filter-px", f.temporal_filter_px,
+                "tis FVP/BVP: the temporal filter's scale, px (default: the weights' own)");
 }
 
 std::string embedded_weights_path() {
@@ -55,13 +61,22 @@ MatcherFlags resolve_matcher_flags(MatcherFlags f) {
 }
 
 stages::StageOptions matcher_stage_options(const MatcherFlags& f) {
-  return stages::StageOptions{{"weights", f.weights},
-                              {"random_weights", f.random_weights ? "true" : "false"},
-                              {"preset", f.preset},
-                              {"iters", std::to_string(f.iters)},
-                              {"precision", f.precision},
-                              {"device", f.device},
-                              {"mode", f.mode}};
+  stages::StageOptions options{{"weights", f.weights},
+                               {"random_weights", f.random_weights ? "true" : "false"},
+                               {"preset", f.preset},
+                               {"iters", std::to_string(f.iters)},
+                               {"precision", f.precision},
+                               {"device", f.device},
+                               {"mode", f.mode}};
+  // Only when given, so that the weights' own values stay the default.
+  const auto exact = [](double value) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.17g", value);
+    return std::string(text);
+  };
+  if (f.temporal_filter != -1) options.set("temporal_filter", exact(f.temporal_filter));
+  if (f.temporal_filter_px != -1) options.set("temporal_filter_px", exact(f.temporal_filter_px));
+  return options;
 }
 
 }  // namespace tistsl::tools

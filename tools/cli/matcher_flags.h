@@ -19,6 +19,9 @@ struct MatcherFlags {
   int64_t iters = 12;              // GRU iterations (paper: 12 at inference)
   std::string precision = "auto";  // fp32 | bf16 | auto (stages/network/precision.h)
   std::string device = "cpu";      // cpu | cuda | cuda:N
+  // TisOptions::temporal_filter / temporal_filter_px for this run; -1 = the weights' own.
+  double temporal_filter = -1;
+  double temporal_filter_px = -1;
 
   // Filled by resolve_matcher_flags, for the run header and run.json.
   bool embedded_weights = false;  // weights is the embedded checkpoint, chosen for the user

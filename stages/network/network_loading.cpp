@@ -67,16 +67,17 @@ model::TisOptions options_from_weights(const model::SafetensorsFile& file,
   return options;
 }
 
+std::string exact_number_text(double value) {
+  char text[32];
+  for (const int digits : {6, 15, 17}) {
+    std::snprintf(text, sizeof text, "%.*g", digits, value);
+    if (std::stod(text) == value) break;
+  }
+  return text;
+}
+
 std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options) {
-  // 6, 15 or 17 significant digits: the first that std::stod reads back exactly.
-  const auto exact = [](double value) {
-    char text[32];
-    for (const int digits : {6, 15, 17}) {
-      std::snprintf(text, sizeof text, "%.*g", digits, value);
-      if (std::stod(text) == value) break;
-    }
-    return std::string(text);
-  };
+  const auto exact = exact_number_text;
   return {{"max_disp", std::to_string(options.max_disp)},
           {"corr_levels", std::to_string(options.corr_levels)},
           {"corr_radius", std::to_string(options.corr_radius)},

@@ -38,6 +38,10 @@ model::TisOptions options_from_weights(const std::string& path);
 // warm_start), for the files that training writes.
 std::map<std::string, std::string> architecture_metadata(const model::TisOptions& options);
 
+// A number as text that std::stod reads back exactly, with 6, 15 or 17 significant digits (the
+// first that does): for metadata and stage options.
+std::string exact_number_text(double value);
+
 // "cpu", "cuda", "cuda:N" -> a device this build can use; throws std::invalid_argument otherwise.
 torch::Device parse_device(const std::string& name);
 

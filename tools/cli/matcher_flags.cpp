@@ -2,9 +2,9 @@
 
 #include <torch/torch.h>
 
-#include <cstdio>
 #include <filesystem>
 
+#include "stages/network/network_loading.h"
 #include "stages/network/precision.h"
 
 namespace tistsl::tools {
@@ -69,11 +69,7 @@ stages::StageOptions matcher_stage_options(const MatcherFlags& f) {
                                {"device", f.device},
                                {"mode", f.mode}};
   // Only when given, so that the weights' own values stay the default.
-  const auto exact = [](double value) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.17g", value);
-    return std::string(text);
-  };
+  const auto exact = stages::exact_number_text;
   if (f.temporal_filter != -1) options.set("temporal_filter", exact(f.temporal_filter));
   if (f.temporal_filter_px != -1) options.set("temporal_filter_px", exact(f.temporal_filter_px));
   return options;

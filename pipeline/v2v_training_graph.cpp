@@ -129,9 +129,8 @@ class V2VRunner {
             options_.hooks.branch_key ? options_.hooks.branch_key(node, clip->step) : clip->step;
         branch->clip = clip;
         const stages::ClipBatch& clips = clip->drawn.batch.clips;
-        branch->disparity =
-            trainer_.teacher_predict(clips.teacher_left, clips.teacher_right,
-                                     forward ? model::Mode::kForward : model::Mode::kBackward);
+        const model::Mode mode = forward ? model::Mode::kForward : model::Mode::kBackward;
+        branch->disparity = trainer_.teacher_predict(clips, mode);
         return BranchPtr(branch);
       });
     });

@@ -86,6 +86,7 @@ add_library(tistsl_stages
   matchers/network_matcher.cpp
   # training/: the trainer, its losses, checkpoints and the run loop
   training/training_losses.cpp
+  training/teacher_crop.cpp
   training/trainer.cpp
   training/checkpoint.cpp
   training/train_run.cpp

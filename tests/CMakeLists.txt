@@ -110,6 +110,7 @@ tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/matchers/network_matcher_test.cpp
   stages/training/training_losses_test.cpp
   stages/training/trainer_test.cpp
+  stages/training/teacher_crop_test.cpp
   stages/training/checkpoint_test.cpp
   stages/training/data_parallel_test.cpp
 )
@@ -164,3 +165,7 @@ add_test(NAME ProbeTemporalHeadroom.FilterAndBlend
   COMMAND /usr/bin/python3 ${TISTSL_ROOT}/tests/tools/probe_temporal_headroom_test.py
           ${TISTSL_ROOT}/tools/probe_temporal_headroom.py)
 set_tests_properties(ProbeTemporalHeadroom.FilterAndBlend PROPERTIES TIMEOUT 120)
+add_test(NAME ProbeTeacherCrop.TilesAndBands
+  COMMAND /usr/bin/python3 ${TISTSL_ROOT}/tests/tools/probe_teacher_crop_test.py
+          ${TISTSL_ROOT}/tools/probe_teacher_crop.py)
+set_tests_properties(ProbeTeacherCrop.TilesAndBands PROPERTIES TIMEOUT 120)

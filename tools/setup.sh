@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libboost-math-dev       # Boost.Math distributions for the significance tests (tistsl eval)
   python3-torch           # tools/convert_igev_checkpoint.py and its test
+  python3-pil             # tools/probe_teacher_crop.py and its test (PNG tiles)
 )
 
 if [[ "${TISTSL_SKIP_APT:-0}" != 1 ]]; then

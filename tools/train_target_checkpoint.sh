@@ -32,14 +32,18 @@
 #          filter (FILTER weight, FILTER_PX sigma; not in the paper) trained in;
 #   TV<s>  V2V from T<s> with keyframe clips, 40 steps at lr 1e-5 (ST-CFM eps 10, tau 1).
 #
+# The sixth pilot ("Sixth pilot") repeats T<s> and TV<s> with --full-frame-teacher (the teacher
+# predicts whole frames; its pseudo labels are cut to the student's crop):
+#   F<s>   T<s> with the full-frame teacher;   FV<s>  TV<s> from F<s>, with it.
+#
 # usage: tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
 # 80 minutes on an idle 2-core machine for the second pilot, 60 for the fifth. Stages whose
 # weights exist are skipped, interrupted ones resume; P=FILE starts from other weights;
 # STAGES="B BL1 ..." runs only the named ones (default: all; "fifth" = B BL1 BL2 BL3 and the
-# fifth pilot's N, T, TV for each seed).
+# fifth pilot's N, T, TV for each seed; "sixth" = B BL1 BL2 BL3 and F, FV for each seed).
 set -euo pipefail
 
-root="$(cd "$(dirname "$0")/.." && pwd)"
+root="${TISTSL_ROOT:-$(cd "$(dirname "$0")/.." && pwd)}"  # set when running a copy of this script
 work="${1:-$root/out/target_training}"
 threads="${THREADS:-2}"
 mkdir -p "$work"
@@ -68,6 +72,9 @@ selected="${STAGES:-all}"
 if [ "$selected" = fifth ]; then
   selected="B BL1 BL2 BL3"
   for s in $seeds; do selected+=" N$s T$s TV$s"; done
+elif [ "$selected" = sixth ]; then
+  selected="B BL1 BL2 BL3"
+  for s in $seeds; do selected+=" F$s FV$s"; done
 fi
 
 stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
@@ -96,5 +103,8 @@ for s in $seeds; do
   stage "N$s" i2v "$bl3" "$s" 60 --no-video --lr 2e-5
   stage "T$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5
   stage "TV$s" v2v "$work/runs/T$s/weights.safetensors" "$s" 40 "${video[@]}" --lr 1e-5
+  stage "F$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5 --full-frame-teacher
+  stage "FV$s" v2v "$work/runs/F$s/weights.safetensors" "$s" 40 "${video[@]}" --lr 1e-5 \
+    --full-frame-teacher
 done
 echo "weights: $work/runs/*/weights.safetensors"

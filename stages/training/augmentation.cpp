@@ -236,10 +236,17 @@ TrainingClip augment_clip(const std::vector<StereoFrame>& frames, TrainingRng& r
     photometric.push_back(draw_photometric(rng, size, options));
   }
   TrainingClip clip;
+  clip.full_frame_teacher = options.full_frame_teacher;
+  clip.spatial = spatial;
   for (std::size_t t = 0; t < frames.size(); ++t) {
     const StereoFrame& frame = frames[t];
-    clip.teacher_left.push_back(crop_image(frame.left, spatial, options));
-    clip.teacher_right.push_back(crop_image(frame.right, spatial, options, spatial.right_dy));
+    if (options.full_frame_teacher) {
+      clip.teacher_left.push_back(frame.left.clone());
+      clip.teacher_right.push_back(frame.right.clone());
+    } else {
+      clip.teacher_left.push_back(crop_image(frame.left, spatial, options));
+      clip.teacher_right.push_back(crop_image(frame.right, spatial, options, spatial.right_dy));
+    }
     cv::Mat left = frame.left.clone();
     cv::Mat right = frame.right.clone();
     apply_photometric(left, right, photometric[std::min(t, photometric.size() - 1)]);

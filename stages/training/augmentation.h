@@ -46,6 +46,12 @@ struct AugmentOptions {
   // still show, so the temporal modes have something to carry over; the teacher's view stays
   // clean and the spatial draw stays shared.
   bool photometric_per_frame = false;
+  // Clips: the teacher sees each frame whole (uncropped, unscaled, no y-jitter) instead of the
+  // student's crop, and its prediction is cut to the crop afterwards (crop_prediction). On a
+  // small crop the teacher cannot match the left band whose correspondences fall outside the
+  // right crop, and it lacks the context around it, so its pseudo labels are worse there; whole
+  // frames give it what inference gives it.
+  bool full_frame_teacher = false;
 };
 
 // Throws std::invalid_argument naming the option and its rule.
@@ -99,13 +105,15 @@ struct TrainingPair {
   cv::Mat valid;      // CV_32FC1, 1 = ground truth known
 };
 
-// The frames of a clip as the teacher sees them (the clean crop) and as the student sees them
-// (the same crop after the photometric augmentation), in time order, with the ground truth of
-// the same crop where a frame has one (disparity and valid as in TrainingPair; all zero where it
-// has none).
+// The frames of a clip as the teacher sees them (the clean crop, or with full_frame_teacher the
+// clean whole frame) and as the student sees them (the crop after the photometric augmentation),
+// in time order, with the ground truth of the crop where a frame has one (disparity and valid as
+// in TrainingPair; all zero where it has none).
 struct TrainingClip {
   std::vector<cv::Mat> teacher_left;
   std::vector<cv::Mat> teacher_right;
+  bool full_frame_teacher = false;  // teacher_* are whole frames; `spatial` makes the crop
+  SpatialDraw spatial;              // the clip's crop
   std::vector<cv::Mat> student_left;
   std::vector<cv::Mat> student_right;
   std::vector<cv::Mat> disparity;

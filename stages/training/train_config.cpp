@@ -19,11 +19,15 @@ void validate_ablations(const TrainConfig& c, TrainingStage stage) {
   if (stage == TrainingStage::kPretrain) {
     require(!c.no_video && !c.no_fvp && !c.no_stcfm,
             "--no-video, --no-fvp and --no-stcfm apply to --stage i2v or v2v, not pretrain");
+    require(!c.full_frame_teacher,
+            "--full-frame-teacher applies to --stage i2v or v2v, not pretrain");
   } else if (stage == TrainingStage::kI2V) {
     require(!c.no_stcfm, "--no-stcfm applies to --stage v2v (I2V has no ST-CFM)");
     require(!(c.no_video && c.no_fvp), "--no-fvp changes the clip term that --no-video removes");
     require(!(c.no_video && c.keyframe_clips),
             "--keyframe-clips trains on video, which --no-video leaves out");
+    require(!(c.no_video && c.full_frame_teacher),
+            "--full-frame-teacher changes the video's pseudo labels, which --no-video leaves out");
   } else {
     require(!c.no_video, "--no-video applies to --stage i2v (V2V trains on video only)");
   }
@@ -109,6 +113,7 @@ AugmentOptions augment_options(const TrainConfig& config) {
   options.crop_height = config.crop_height;
   options.crop_width = config.crop_width;
   options.photometric_per_frame = config.frame_augment;
+  options.full_frame_teacher = config.full_frame_teacher;
   if (!config.augment) {
     options.photometric = false;
     options.min_scale_log2 = 0.0;
@@ -155,6 +160,7 @@ std::string training_identity_json(const TrainConfig& c) {
   if (c.fusion_lr_scale != 1.0) identity["fusion_lr_scale"] = c.fusion_lr_scale;
   if (c.frame_augment) identity["frame_augment"] = true;
   if (c.keyframe_clips) identity["keyframe_clips"] = true;
+  if (c.full_frame_teacher) identity["full_frame_teacher"] = true;
   if (c.warm_start >= 0) identity["warm_start"] = c.warm_start;
   if (c.temporal_filter >= 0) identity["temporal_filter"] = c.temporal_filter;
   if (c.temporal_filter_px > 0) identity["temporal_filter_px"] = c.temporal_filter_px;

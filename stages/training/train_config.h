@@ -49,6 +49,9 @@ struct TrainConfig {
   // recipe the fusion only ever learns from pseudo labels of the image mode, which carry no
   // reason to use the neighbour's state; this term gives it the exact labels of the keyframes.
   bool keyframe_clips = false;
+  // Not in the paper: the teacher predicts each clip frame whole and its pseudo labels are cut
+  // to the student's crop (AugmentOptions::full_frame_teacher), instead of predicting the crop.
+  bool full_frame_teacher = false;
   // TisOptions::temporal_filter and temporal_filter_px (FVP/BVP, not in the paper); -1 = the
   // architecture's own.
   double temporal_filter = -1.0;

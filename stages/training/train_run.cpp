@@ -172,6 +172,9 @@ TrainingBatch in_float64(TrainingBatch batch) {
         &batch.keyframes.disparity, &batch.keyframes.valid}) {
     if (t->defined()) *t = t->to(torch::kDouble);
   }
+  for (std::vector<torch::Tensor>* views : {&batch.clips.whole_left, &batch.clips.whole_right}) {
+    for (torch::Tensor& t : *views) t = t.to(torch::kDouble);
+  }
   return batch;
 }
 

@@ -7,6 +7,7 @@
 
 #include "model/ema.h"
 #include "stages/network/image_tensor.h"
+#include "stages/training/teacher_crop.h"
 #include "stages/training/training_losses.h"
 
 namespace tistsl::stages {
@@ -48,8 +49,16 @@ ClipBatch stack_clips(const std::vector<TrainingClip>& clips, torch::Device devi
     valid.push_back(&clip.valid);
   }
   ClipBatch batch;
-  batch.teacher_left = stack_clip(tl, device);
-  batch.teacher_right = stack_clip(tr, device);
+  if (clips.front().full_frame_teacher) {
+    for (const TrainingClip& clip : clips) {
+      batch.whole_left.push_back(stack_clip({&clip.teacher_left}, device));
+      batch.whole_right.push_back(stack_clip({&clip.teacher_right}, device));
+      batch.crops.push_back(clip.spatial);
+    }
+  } else {
+    batch.teacher_left = stack_clip(tl, device);
+    batch.teacher_right = stack_clip(tr, device);
+  }
   batch.student_left = stack_clip(sl, device);
   batch.student_right = stack_clip(sr, device);
   if (!clips.front().disparity.empty()) {
@@ -172,6 +181,36 @@ std::vector<torch::Tensor> Trainer::teacher_predict(const torch::Tensor& left,
   return disparity;
 }
 
+std::vector<torch::Tensor> Trainer::teacher_predict(const ClipBatch& clips, model::Mode mode) {
+  if (clips.teacher_left.defined()) {
+    return teacher_predict(clips.teacher_left, clips.teacher_right, mode);
+  }
+  if (clips.whole_left.empty() || clips.whole_left.size() != clips.crops.size()) {
+    throw std::invalid_argument("teacher_predict: the clip batch has no teacher view");
+  }
+  const int64_t height = clips.student_left.size(3);
+  const int64_t width = clips.student_left.size(4);
+  std::vector<std::vector<torch::Tensor>> frames(
+      static_cast<std::size_t>(clips.student_left.size(0)));
+  for (std::size_t b = 0; b < clips.crops.size(); ++b) {
+    const torch::Tensor& left = clips.whole_left[b];  // [T,1,3,H,W]
+    const int64_t t = left.size(0);
+    const Padder padder(left.size(3), left.size(4));
+    const auto padded = [&](const torch::Tensor& view) {
+      const torch::Tensor flat = padder.pad(view.flatten(0, 1));  // [T,3,H',W']
+      return flat.view({t, 1, 3, flat.size(2), flat.size(3)});
+    };
+    const std::vector<torch::Tensor> whole =
+        teacher_predict(padded(left), padded(clips.whole_right[b]), mode);
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      frames[i].push_back(crop_prediction(padder.unpad(whole[i]), clips.crops[b], height, width));
+    }
+  }
+  std::vector<torch::Tensor> disparity;
+  for (const std::vector<torch::Tensor>& samples : frames) disparity.push_back(torch::cat(samples));
+  return disparity;
+}
+
 TeacherTargets Trainer::i2v_targets(std::vector<torch::Tensor> teacher_ip) const {
   TeacherTargets targets;
   targets.disparity = std::move(teacher_ip);
@@ -204,15 +243,11 @@ TeacherTargets Trainer::teacher_targets(const TrainingBatch& batch) {
   if (!uses_clips()) return {};
   const ClipBatch& clips = batch.clips;
   if (options_.stage == TrainingStage::kI2V) {
-    return i2v_targets(
-        teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kImage));
+    return i2v_targets(teacher_predict(clips, model::Mode::kImage));
   }
-  std::vector<torch::Tensor> fvp =
-      teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kForward);
+  std::vector<torch::Tensor> fvp = teacher_predict(clips, model::Mode::kForward);
   std::vector<torch::Tensor> bvp;
-  if (!options_.no_stcfm) {
-    bvp = teacher_predict(clips.teacher_left, clips.teacher_right, model::Mode::kBackward);
-  }
+  if (!options_.no_stcfm) bvp = teacher_predict(clips, model::Mode::kBackward);
   return v2v_targets(std::move(fvp), bvp);
 }
 
@@ -240,8 +275,13 @@ LossTerms Trainer::compute_loss(const TrainingBatch& batch, const TeacherTargets
     const std::vector<model::Prediction> predictions =
         student_->forward_clip(clips.student_left, clips.student_right, student_clip_mode(),
                                options_.iters, model::Outputs::kTraining);
-    terms.video =
-        clip_distillation_loss(predictions, targets.disparity, targets.weight, loss_options_);
+    std::vector<torch::Tensor> visible;  // a full-frame teacher's labels the crop can match
+    if (!clips.crops.empty()) {
+      for (const torch::Tensor& label : targets.disparity)
+        visible.push_back(visible_in_crop(label));
+    }
+    terms.video = clip_distillation_loss(predictions, targets.disparity, targets.weight,
+                                         loss_options_, visible);
     if (backward) terms.video.backward();
   }
   const ClipBatch& keyframes = batch.keyframes;

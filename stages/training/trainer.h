@@ -73,6 +73,11 @@ struct PairBatch {
 struct ClipBatch {
   torch::Tensor teacher_left, teacher_right, student_left, student_right;
   torch::Tensor disparity, valid;
+  // A full-frame teacher (AugmentOptions::full_frame_teacher) leaves teacher_left/right
+  // undefined: each sample's whole frames, [T,1,3,H,W] (the videos of one batch may differ in
+  // size), and the crop that made its student view, which the teacher's prediction is cut to.
+  std::vector<torch::Tensor> whole_left, whole_right;
+  std::vector<SpatialDraw> crops;
 };
 
 // What a step consumes; the parts the stage does not use stay undefined.
@@ -122,6 +127,9 @@ class Trainer {
   // The teacher's final disparity per frame of a clip [T,B,3,H,W], in `mode`.
   std::vector<torch::Tensor> teacher_predict(const torch::Tensor& left, const torch::Tensor& right,
                                              model::Mode mode);
+  // The same for a batch's clips, [B,1,h,w] per frame at the student's crop: the teacher's view
+  // of the crop, or each whole frame (padded to the network's stride) cut to it.
+  std::vector<torch::Tensor> teacher_predict(const ClipBatch& clips, model::Mode mode);
   // I2V: the teacher IP predictions are the pseudo labels.
   TeacherTargets i2v_targets(std::vector<torch::Tensor> teacher_ip) const;
   // V2V: teacher FVP as labels, W from FVP vs BVP (bvp ignored, W = 1, with no_stcfm).

@@ -18,8 +18,10 @@ torch::Tensor st_cfm_weight(const torch::Tensor& forward, const torch::Tensor& b
 torch::Tensor clip_distillation_loss(const std::vector<model::Prediction>& student,
                                      const std::vector<torch::Tensor>& targets,
                                      const std::vector<torch::Tensor>& weights,
-                                     const model::SequenceLossOptions& options) {
-  if (student.size() != targets.size() || (!weights.empty() && weights.size() != targets.size())) {
+                                     const model::SequenceLossOptions& options,
+                                     const std::vector<torch::Tensor>& valid) {
+  if (student.size() != targets.size() || (!weights.empty() && weights.size() != targets.size()) ||
+      (!valid.empty() && valid.size() != targets.size())) {
     throw std::invalid_argument("clip loss: " + std::to_string(student.size()) +
                                 " student frames, " + std::to_string(targets.size()) +
                                 " targets and " + std::to_string(weights.size()) + " weights");
@@ -28,9 +30,9 @@ torch::Tensor clip_distillation_loss(const std::vector<model::Prediction>& stude
   torch::Tensor loss;
   for (std::size_t t = 0; t < student.size(); ++t) {
     const torch::Tensor target = targets[t].detach();
-    const torch::Tensor valid = torch::ones_like(target);
+    const torch::Tensor known = valid.empty() ? torch::ones_like(target) : valid[t].detach();
     const torch::Tensor weight = weights.empty() ? torch::Tensor() : weights[t].detach();
-    const torch::Tensor term = model::sequence_loss(student[t], target, valid, options, weight);
+    const torch::Tensor term = model::sequence_loss(student[t], target, known, options, weight);
     loss = loss.defined() ? loss + term : term;
   }
   return loss;

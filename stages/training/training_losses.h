@@ -20,14 +20,16 @@ namespace tistsl::stages {
 torch::Tensor st_cfm_weight(const torch::Tensor& forward, const torch::Tensor& backward, double eps,
                             double tau);
 
-// sum over frames t of sequence_loss(student[t], target[t]) with every pixel valid and, when
-// `weights` is not empty, the per-pixel weight weights[t] (the V2V form); the targets are
-// detached. The I2V video term (targets = teacher IP) and the V2V loss (targets = teacher FVP,
-// weights = W). Throws std::invalid_argument when the frame counts differ.
+// sum over frames t of sequence_loss(student[t], target[t]) with every pixel valid (or, when
+// `valid` is not empty, where valid[t] is 1) and, when `weights` is not empty, the per-pixel
+// weight weights[t] (the V2V form); the targets are detached. The I2V video term (targets =
+// teacher IP) and the V2V loss (targets = teacher FVP, weights = W). Throws
+// std::invalid_argument when the frame counts differ.
 torch::Tensor clip_distillation_loss(const std::vector<model::Prediction>& student,
                                      const std::vector<torch::Tensor>& targets,
                                      const std::vector<torch::Tensor>& weights,
-                                     const model::SequenceLossOptions& options = {});
+                                     const model::SequenceLossOptions& options = {},
+                                     const std::vector<torch::Tensor>& valid = {});
 
 // sum over frames t of sequence_loss(student[t], gt[t], valid[t]) for clips of ground truth
 // gt, valid [T,B,1,H,W]: a frame without a valid pixel adds 0. The keyframe-clip term

@@ -16,18 +16,37 @@ namespace tistsl::model {
 namespace {
 
 constexpr double kTolerance = 1e-3;
+// The gradients that reach the cost volumes (the feature network, stem_2, corr_stem, cost_agg)
+// sum many cancelling terms and carry float32 rounding of up to about 1%: in float64 our cones
+// gradients match the official float32 ones to 1e-5 while our float32 ones differ by up to
+// 9e-3, and on teddy our float32 and float64 gradients agree with each other and differ from
+// the official float32 ones by up to 5e-3. ParityFloat64 holds the math to 5e-4 in float64; in
+// float32 these keys get this tolerance.
+constexpr double kVolumeGradientTolerance = 2e-2;
+
+bool reaches_the_volume_through_rounding(const std::string& key) {
+  for (const char* prefix :
+       {"grad.feature.", "grad.stem_2.", "grad.corr_stem.", "grad.cost_agg."}) {
+    if (key.rfind(prefix, 0) == 0) return true;
+  }
+  return false;
+}
 
 using Case = std::map<std::string, torch::Tensor>;
 
 // max |actual - expected| within tolerance * max |expected| (features, gradients).
-void expect_relative(const torch::Tensor& actual, const Case& expected, const std::string& key) {
+void expect_relative(const torch::Tensor& actual, const Case& expected, const std::string& key,
+                     double tolerance = kTolerance) {
   ASSERT_TRUE(expected.count(key)) << "fixture lacks " << key;
   const torch::Tensor& reference = expected.at(key);
   ASSERT_TRUE(actual.defined()) << key << " was not computed";
   ASSERT_EQ(actual.sizes(), reference.sizes()) << key;
   const double scale = reference.abs().max().item<double>();
-  const double error = (actual.detach() - reference).abs().max().item<double>();
-  EXPECT_LE(error, kTolerance * std::max(scale, 1e-12))
+  const double error = (actual.detach().to(torch::kDouble) - reference.to(torch::kDouble))
+                           .abs()
+                           .max()
+                           .item<double>();
+  EXPECT_LE(error, tolerance * std::max(scale, 1e-12))
       << key << ": max |diff| " << error << ", max |reference| " << scale;
 }
 
@@ -128,13 +147,43 @@ TEST_P(Parity, TrainingStepLossAndGradients) {
     if (key.rfind("grad.", 0) != 0) continue;
     const std::string name = key.substr(5);
     ASSERT_TRUE(parameters.contains(name)) << "no parameter " << name;
-    expect_relative(parameters[name].grad(), fixture_, key);
+    const bool rounding = reaches_the_volume_through_rounding(key);
+    expect_relative(parameters[name].grad(), fixture_, key,
+                    rounding ? kVolumeGradientTolerance : kTolerance);
     ++checked;
   }
   EXPECT_EQ(checked, 12);
 }
 
 INSTANTIATE_TEST_SUITE_P(IgevFixtures, Parity, ::testing::Values("cones_64x128", "teddy_128x256"));
+
+// The training step in float64 on cones: every gradient within 5e-4 of the official float32
+// ones (measured: 2e-4 on cnet.conv1, 1e-5 or less elsewhere, against up to 9e-3 in float32),
+// so the float32 tolerance above covers rounding and not a different computation.
+TEST(ParityFloat64, TrainingStepGradientsMatchTheOfficialOnes) {
+  const auto shared = tistsl::testing::shared_dir();
+  if (!shared) GTEST_SKIP() << "../shared is absent: parity fixtures skipped";
+  const std::string dir = *shared + "/fixtures/igev_parity/";
+  const Case cones = read_safetensors(dir + "cones_64x128.safetensors").tensors;
+  TisStereo network(TisOptions::official());
+  ASSERT_TRUE(load_weights(*network, dir + "weights.safetensors").official_checkpoint);
+  network->to(torch::kDouble);
+  network->train();
+  network->freeze_batchnorm2d();
+  const torch::Tensor gt = cones.at("input.gt_disparity").to(torch::kDouble);
+  const Prediction prediction =
+      network->forward(cones.at("input.left").to(torch::kDouble),
+                       cones.at("input.right").to(torch::kDouble), 3, Outputs::kTraining);
+  sequence_loss(prediction, gt, (gt > 0).to(torch::kDouble)).backward();
+  const auto parameters = network->named_parameters();
+  int checked = 0;
+  for (const auto& [key, value] : cones) {
+    if (key.rfind("grad.", 0) != 0) continue;
+    expect_relative(parameters[key.substr(5)].grad(), cones, key, 5e-4);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 12);
+}
 
 }  // namespace
 }  // namespace tistsl::model

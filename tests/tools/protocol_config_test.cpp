@@ -211,13 +211,14 @@ TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
   const ProtocolConfig c = parse_protocol_config(
       R"({"protocol": "scared", "methods": [{"name": "a", "weights": "i2v"}], "training": {
           "common": {"fusion_lr_scale": 0.1, "frame_augment": true, "momentum": 0.99,
-                     "keyframe_clips": true},
+                     "keyframe_clips": true, "full_frame_teacher": true},
           "stages": [{"stage": "i2v", "steps": 1, "fusion_lr_scale": 0.5, "seed": 7}]}})",
       "ok.json");
   const stages::TrainConfig& t = c.training.stages[0].train;
   EXPECT_DOUBLE_EQ(t.fusion_lr_scale, 0.5);  // the stage's own key wins over common
   EXPECT_TRUE(t.frame_augment);
   EXPECT_TRUE(t.keyframe_clips);
+  EXPECT_TRUE(t.full_frame_teacher);
   EXPECT_DOUBLE_EQ(t.momentum, 0.99);
   EXPECT_EQ(t.seed, 7u);
 }

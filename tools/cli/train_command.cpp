@@ -43,6 +43,9 @@ void add_ablation_flags(CLI::App* command, TrainArguments& args) {
   command->add_flag("--keyframe-clips", c.keyframe_clips,
                     "also train the student's clip mode on clips ending at a labelled frame, "
                     "against its ground truth (not in the paper)");
+  command->add_flag("--full-frame-teacher", c.full_frame_teacher,
+                    "the teacher predicts whole frames and its pseudo labels are cut to the "
+                    "student's crop (not in the paper)");
 }
 
 void add_distributed_options(CLI::App* command, TrainArguments& args) {

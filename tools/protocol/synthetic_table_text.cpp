@@ -220,7 +220,8 @@ json stages_json(const ProtocolConfig& c) {
                    {"fusion_lr_scale", t.fusion_lr_scale},
                    {"augment", t.augment},
                    {"frame_augment", t.frame_augment},
-                   {"keyframe_clips", t.keyframe_clips}};
+                   {"keyframe_clips", t.keyframe_clips},
+                   {"full_frame_teacher", t.full_frame_teacher}};
   }
   return out;
 }

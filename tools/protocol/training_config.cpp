@@ -21,7 +21,8 @@ const std::set<std::string> kTrainKeys = {
     "eps",       "tau",          "no_video",      "no_fvp",
     "no_stcfm",  "augment",      "frame_augment", "keyframe_clips",
     "seed",      "threads",      "device",        "checkpoint_every",
-    "log_every", "warm_start",   "temporal_filter", "temporal_filter_px"};
+    "log_every", "warm_start",   "temporal_filter", "temporal_filter_px",
+    "full_frame_teacher"};
 // clang-format on
 
 void read_train_keys(const Reader& r, stages::TrainConfig& c) {
@@ -52,6 +53,7 @@ void read_train_keys(const Reader& r, stages::TrainConfig& c) {
   r.get("augment", c.augment);
   r.get("frame_augment", c.frame_augment);
   r.get("keyframe_clips", c.keyframe_clips);
+  r.get("full_frame_teacher", c.full_frame_teacher);
   int64_t seed = static_cast<int64_t>(c.seed);
   r.get_int("seed", seed, 0);
   c.seed = static_cast<uint64_t>(seed);

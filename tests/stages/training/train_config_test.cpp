@@ -72,6 +72,30 @@ TEST(TrainConfig, KeyframeClipsNeedVideoAndEnterTheIdentity) {
   EXPECT_THROW(check_resumable(training_identity_json(plain), keyframes, "ck"), std::runtime_error);
 }
 
+TEST(TrainConfig, FullFrameTeacherNeedsATeacherOnVideoAndEntersTheIdentity) {
+  for (const char* stage : {"i2v", "v2v"}) {
+    TrainConfig c = base(stage);
+    c.full_frame_teacher = true;
+    EXPECT_EQ(error_of(c), "") << stage;
+  }
+  TrainConfig c = base("pretrain");
+  c.full_frame_teacher = true;
+  EXPECT_NE(error_of(c).find("--full-frame-teacher applies to --stage i2v or v2v"),
+            std::string::npos);
+  c = base("i2v");
+  c.full_frame_teacher = true;
+  c.no_video = true;
+  EXPECT_NE(error_of(c).find("which --no-video leaves out"), std::string::npos);
+  const TrainConfig plain = base("i2v");
+  EXPECT_EQ(training_identity_json(plain).find("full_frame_teacher"), std::string::npos);
+  TrainConfig whole = plain;
+  whole.full_frame_teacher = true;
+  EXPECT_NE(training_identity_json(whole).find("\"full_frame_teacher\":true"), std::string::npos);
+  EXPECT_THROW(check_resumable(training_identity_json(plain), whole, "ck"), std::runtime_error);
+  EXPECT_TRUE(augment_options(whole).full_frame_teacher);
+  EXPECT_FALSE(augment_options(plain).full_frame_teacher);
+}
+
 TEST(TrainConfig, WarmStartIsCheckedAndEntersTheIdentityOnlyWhenSet) {
   TrainConfig c = base("i2v");
   EXPECT_EQ(training_identity_json(c).find("warm_start"), std::string::npos);

@@ -77,6 +77,13 @@ TEST(ClipDistillationLoss, SumsTheFramesWeightedPerPixel) {
   EXPECT_THROW(clip_distillation_loss({frame0}, {target0, target1}, {}), std::invalid_argument);
   EXPECT_THROW(clip_distillation_loss({frame0, frame1}, {target0, target1}, {w0}),
                std::invalid_argument);
+  // `valid` leaves pixels out of the means: frame1 without its last pixel, (0,0,0)/3 + (0,0,2)/3.
+  const torch::Tensor v1 = torch::tensor({1.0f, 1.0f, 1.0f, 0.0f}).view({1, 1, 2, 2});
+  EXPECT_NEAR(clip_distillation_loss({frame0, frame1}, {target0, target1}, {}, {}, {ones, v1})
+                  .item<double>(),
+              1.0 + 2.0 / 3, 1e-6);
+  EXPECT_THROW(clip_distillation_loss({frame0, frame1}, {target0, target1}, {}, {}, {ones}),
+               std::invalid_argument);
 }
 
 TEST(ClipDistillationLoss, TargetsGetNoGradient) {

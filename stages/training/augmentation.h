@@ -50,7 +50,8 @@ struct AugmentOptions {
   // student's crop, and its prediction is cut to the crop afterwards (crop_prediction). On a
   // small crop the teacher cannot match the left band whose correspondences fall outside the
   // right crop, and it lacks the context around it, so its pseudo labels are worse there; whole
-  // frames give it what inference gives it.
+  // frames give it what inference gives it. Measured, it made I2V worse (data/weights/README.md,
+  // "Sixth pilot"); off by default.
   bool full_frame_teacher = false;
 };
 

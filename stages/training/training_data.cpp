@@ -202,11 +202,14 @@ std::vector<TrainingClip> draw_clips(Dataset& dataset, const TrainingSampler& sa
 std::vector<TrainingClip> draw_keyframe_clips(Dataset& dataset, const TrainingSampler& sampler,
                                               TrainingRng& rng, BatchShard shard,
                                               const AugmentOptions& options) {
+  // No teacher labels keyframe clips (their ground truth does), so no whole frames for it.
+  AugmentOptions keyframe_options = options;
+  keyframe_options.full_frame_teacher = false;
   return draw_shard(rng, shard, [&](TrainingRng& sample) {
     const KeyframeClip drawn = sampler.keyframe_clip(sample);
     std::vector<StereoFrame> frames = read_clip(dataset, drawn.clip);
     if (drawn.reversed) std::reverse(frames.begin(), frames.end());
-    return augment_clip(frames, sample, options);
+    return augment_clip(frames, sample, keyframe_options);
   });
 }
 

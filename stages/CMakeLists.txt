@@ -12,6 +12,7 @@ add_library(tistsl_data
   io/flo.cpp
   io/npy.cpp
   io/ply.cpp
+  io/image_file.cpp
   # geometry/: depth, calibration, rectification
   geometry/depth.cpp
   geometry/calibration.cpp
@@ -21,6 +22,10 @@ add_library(tistsl_data
   # video/: stereo video directories and frames
   video/image_sequence.cpp
   video/video_sequence.cpp
+  video/stack_layout.cpp
+  video/folder_pairs.cpp
+  video/video_pairs.cpp
+  video/stacked_pairs.cpp
   video/ground_truth.cpp
   video/stereo_directory.cpp
   # datasets/: dataset adapters

@@ -24,6 +24,7 @@ add_executable(tistsl_data_tests
   stages/io/flo_test.cpp
   stages/io/npy_test.cpp
   stages/io/ply_test.cpp
+  stages/io/image_file_test.cpp
   stages/io/real_data_test.cpp
   # geometry/
   stages/geometry/depth_test.cpp
@@ -34,6 +35,7 @@ add_executable(tistsl_data_tests
   # video/
   stages/video/image_sequence_test.cpp
   stages/video/video_sequence_test.cpp
+  stages/video/stack_layout_test.cpp
   stages/video/stereo_directory_test.cpp
   stages/video/stereo_directory_calibration_test.cpp
   stages/video/real_video_test.cpp

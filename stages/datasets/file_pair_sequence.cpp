@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "stages/video/image_sequence.h"
+#include "stages/io/image_file.h"
 
 namespace tistsl::stages {
 

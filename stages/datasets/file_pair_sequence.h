@@ -4,7 +4,7 @@
 // Each frame is a left and a right image path and, optionally, a ground-truth path with the
 // decoder that turns it into disparity. Nothing is decoded at construction: which frames carry
 // ground truth is known from the list alone (labelled()), so a dataset with thousands of frames
-// opens in milliseconds. Images are read with read_bgr_image (stages/video/image_sequence.h):
+// opens in milliseconds. Images are read with read_bgr_image (stages/io/image_file.h):
 // 8-bit BGR, alpha dropped, grey expanded, 16-bit scaled to 8 bits. Ground truth that the decoder
 // returns with NaN, inf or values <= 0 reads as 0 (unknown).
 #pragma once

@@ -8,7 +8,7 @@
 #include "stages/datasets/layout.h"
 #include "stages/geometry/calibration.h"
 #include "stages/geometry/scared_depth.h"
-#include "stages/video/image_sequence.h"
+#include "stages/io/image_file.h"
 #include "stages/video/stereo_directory.h"
 
 namespace tistsl::stages {

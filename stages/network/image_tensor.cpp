@@ -1,53 +1,10 @@
 #include "stages/network/image_tensor.h"
 
-#include <filesystem>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <string>
 
 namespace tistsl::stages {
-
-namespace {
-
-[[noreturn]] void cannot_read(const std::string& path, const std::string& why = "") {
-  throw std::runtime_error("cannot read image '" + path + "'" + (why.empty() ? "" : ": " + why));
-}
-
-cv::Mat to_8bit(const std::string& path, const cv::Mat& image) {
-  if (image.depth() == CV_8U) return image;
-  if (image.depth() != CV_16U) cannot_read(path, "only 8-bit and 16-bit images are supported");
-  cv::Mat converted;
-  image.convertTo(converted, CV_8U, 1.0 / 257.0);
-  return converted;
-}
-
-}  // namespace
-
-cv::Mat read_image(const std::string& path) {
-  // Checked first because imread logs a warning of its own for a missing file.
-  if (!std::filesystem::is_regular_file(path)) cannot_read(path);
-  cv::Mat raw;
-  try {
-    raw = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    cannot_read(path, e.err);
-  }
-  if (raw.empty()) cannot_read(path);
-  const cv::Mat image = to_8bit(path, raw);
-  cv::Mat bgr;
-  switch (image.channels()) {
-    case 1:
-      cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
-      return bgr;
-    case 3:
-      return image;
-    case 4:
-      cv::cvtColor(image, bgr, cv::COLOR_BGRA2BGR);
-      return bgr;
-    default:
-      cannot_read(path, "expected 1, 3 or 4 channels, got " + std::to_string(image.channels()));
-  }
-}
 
 torch::Tensor image_to_tensor(const cv::Mat& bgr_u8) {
   if (bgr_u8.empty() || bgr_u8.type() != CV_8UC3) {

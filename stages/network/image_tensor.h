@@ -1,23 +1,18 @@
 // The one place that converts between OpenCV matrices and tensors.
 //
-// Conventions (ARCHITECTURE.md section 2): cv::Mat images are BGR uint8 at the edges; image
-// tensors are [N,3,H,W] float32 RGB in 0..255; disparity tensors are [N,1,H,W] float32 and
-// disparity matrices CV_32FC1. Every function returns data that owns its memory. All functions
-// are stateless and thread-safe; a Padder is immutable after construction.
+// Conventions (ARCHITECTURE.md section 2): cv::Mat images are BGR uint8 at the edges (image files
+// are decoded to them by read_bgr_image, stages/io/image_file.h); image tensors are [N,3,H,W]
+// float32 RGB in 0..255; disparity tensors are [N,1,H,W] float32 and disparity matrices CV_32FC1.
+// Every function returns data that owns its memory. All functions are stateless and thread-safe;
+// a Padder is immutable after construction.
 #pragma once
 
 #include <torch/torch.h>
 
 #include <cstdint>
 #include <opencv2/core.hpp>
-#include <string>
 
 namespace tistsl::stages {
-
-// Reads an image file as CV_8UC3 BGR: gray becomes BGR, BGRA drops its alpha, 16-bit samples are
-// divided by 257 (65535 -> 255). Throws std::runtime_error("cannot read image 'PATH'") when the
-// file is missing or cannot be decoded.
-cv::Mat read_image(const std::string& path);
 
 // CV_8UC3 BGR matrix -> [1,3,H,W] float32 RGB tensor in 0..255 (contiguous, CPU).
 // Throws std::invalid_argument for another type or an empty matrix.

@@ -1,6 +1,7 @@
 // Where the frames of a stereo video directory come from, before frame range, ground truth and
-// rectification are applied: two image folders, two videos or one stacked video. Internal to
-// stages/video/ (open_stereo_directory builds one); not thread-safe.
+// rectification are applied: two image folders, two videos or one stacked video, each in its own
+// file (folder_pairs.cpp, video_pairs.cpp, stacked_pairs.cpp). Internal to stages/video/
+// (open_stereo_directory builds one); not thread-safe.
 #pragma once
 
 #include <cstddef>
@@ -8,7 +9,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "stages/video/video_sequence.h"
+#include "stages/video/stack_layout.h"
 
 namespace tistsl::stages {
 
@@ -17,7 +18,7 @@ class PairSource {
   virtual ~PairSource() = default;
   virtual std::size_t count() const = 0;  // frames in the source
   virtual cv::Size size() const = 0;      // size of one view
-  // File stem of the left image, or "frame_%06d" (index in the video) for videos.
+  // File stem of the left image, or video_frame_name (index in the video) for videos.
   virtual std::string name(std::size_t raw) const = 0;
   // Reads frame `raw` (< count()) as two CV_8UC3 BGR views of size(); throws std::runtime_error
   // naming the file and the rule when a frame cannot be decoded or has another size.

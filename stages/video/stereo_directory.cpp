@@ -9,6 +9,7 @@
 #include "stages/video/ground_truth.h"
 #include "stages/video/image_sequence.h"
 #include "stages/video/pair_source.h"
+#include "stages/video/video_sequence.h"
 
 namespace tistsl::stages {
 
@@ -201,14 +202,6 @@ std::vector<std::size_t> select_frames(const FrameRange& range, std::size_t coun
 
 SequencePtr open_stereo_directory(const std::string& path, const StereoInputOptions& options) {
   return std::make_unique<DirectorySequence>(fs::path(path), options);
-}
-
-StackLayout parse_stack_layout(const std::string& text) {
-  if (text == "top-bottom") return StackLayout::kTopBottom;
-  if (text == "side-by-side") return StackLayout::kSideBySide;
-  if (text == "none") return StackLayout::kNone;
-  throw std::invalid_argument("layout must be top-bottom, side-by-side or none, got '" + text +
-                              "'");
 }
 
 }  // namespace tistsl::stages

@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "stages/geometry/rectification.h"
+#include "stages/video/stack_layout.h"  // StackLayout, parse_stack_layout
 #include "stages/video/stereo_sequence.h"
-#include "stages/video/video_sequence.h"  // StackLayout
 
 namespace tistsl::stages {
 
@@ -52,9 +52,5 @@ std::string find_calibration(const std::string& path, const std::string& explici
 // first >= count.
 std::vector<std::size_t> select_frames(const FrameRange& range, std::size_t count,
                                        const std::string& what);
-
-// "top-bottom" -> kTopBottom, "side-by-side" -> kSideBySide, "none" -> kNone; throws
-// std::invalid_argument naming the accepted values otherwise.
-StackLayout parse_stack_layout(const std::string& text);
 
 }  // namespace tistsl::stages

@@ -6,8 +6,7 @@
 #include <filesystem>
 #include <stdexcept>
 
-#include "stages/video/image_sequence.h"
-#include "stages/video/pair_source.h"
+#include "stages/io/image_file.h"
 
 namespace tistsl::stages {
 
@@ -17,58 +16,9 @@ std::string size_text(cv::Size size) {
   return std::to_string(size.width) + "x" + std::to_string(size.height);
 }
 
-std::string frame_name(std::size_t index) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "frame_%06zu", index);
-  return name;
-}
-
 [[noreturn]] void fail(const std::string& path, const std::string& rule) {
   throw std::runtime_error("video '" + path + "': " + rule);
 }
-
-class VideoPairs : public PairSource {
- public:
-  VideoPairs(const std::string& left, const std::string& right) : left_(left), right_(right) {
-    if (left_.frame_count() != right_.frame_count()) {
-      fail(left, "has " + std::to_string(left_.frame_count()) + " frames but '" + right + "' has " +
-                     std::to_string(right_.frame_count()));
-    }
-    if (left_.frame_size() != right_.frame_size()) {
-      fail(left, "frames are " + size_text(left_.frame_size()) + " but '" + right + "' has " +
-                     size_text(right_.frame_size()));
-    }
-  }
-  std::size_t count() const override { return left_.frame_count(); }
-  cv::Size size() const override { return left_.frame_size(); }
-  std::string name(std::size_t raw) const override { return frame_name(raw); }
-  void read(std::size_t raw, cv::Mat& left, cv::Mat& right) override {
-    left = left_.read(raw);
-    right = right_.read(raw);
-  }
-
- private:
-  VideoReader left_, right_;
-};
-
-class StackedPairs : public PairSource {
- public:
-  StackedPairs(const std::string& path, StackLayout layout)
-      : video_(path),
-        layout_(layout),
-        size_(stacked_view_size(video_.frame_size(), layout, path)) {}
-  std::size_t count() const override { return video_.frame_count(); }
-  cv::Size size() const override { return size_; }
-  std::string name(std::size_t raw) const override { return frame_name(raw); }
-  void read(std::size_t raw, cv::Mat& left, cv::Mat& right) override {
-    split_stacked(video_.read(raw), layout_, left, right);
-  }
-
- private:
-  VideoReader video_;
-  StackLayout layout_;
-  cv::Size size_;
-};
 
 }  // namespace
 
@@ -127,45 +77,10 @@ cv::Mat VideoReader::read(std::size_t index) {
   return to_bgr8(frame, path_);
 }
 
-cv::Size stacked_view_size(cv::Size frame_size, StackLayout layout, const std::string& path) {
-  switch (layout) {
-    case StackLayout::kTopBottom:
-      if (frame_size.height % 2 != 0) {
-        fail(path, "top-bottom stacked frames need an even height, got " + size_text(frame_size));
-      }
-      return {frame_size.width, frame_size.height / 2};
-    case StackLayout::kSideBySide:
-      if (frame_size.width % 2 != 0) {
-        fail(path, "side-by-side stacked frames need an even width, got " + size_text(frame_size));
-      }
-      return {frame_size.width / 2, frame_size.height};
-    case StackLayout::kNone:
-      break;
-  }
-  fail(path, "one video holds both views: pass --layout top-bottom or side-by-side");
-}
-
-void split_stacked(const cv::Mat& frame, StackLayout layout, cv::Mat& left, cv::Mat& right) {
-  if (layout == StackLayout::kTopBottom) {
-    const int half = frame.rows / 2;
-    left = frame.rowRange(0, half).clone();
-    right = frame.rowRange(half, 2 * half).clone();
-  } else if (layout == StackLayout::kSideBySide) {
-    const int half = frame.cols / 2;
-    left = frame.colRange(0, half).clone();
-    right = frame.colRange(half, 2 * half).clone();
-  } else {
-    throw std::invalid_argument("split_stacked: layout must be top-bottom or side-by-side");
-  }
-}
-
-std::unique_ptr<PairSource> open_video_pair(const std::string& left, const std::string& right) {
-  return std::make_unique<VideoPairs>(left, right);
-}
-
-std::unique_ptr<PairSource> open_stacked_video(const std::string& path, StackLayout layout) {
-  stacked_view_size(cv::Size(2, 2), layout, path);  // reject kNone before decoding anything
-  return std::make_unique<StackedPairs>(path, layout);
+std::string video_frame_name(std::size_t index) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "frame_%06zu", index);
+  return name;
 }
 
 }  // namespace tistsl::stages

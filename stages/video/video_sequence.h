@@ -14,13 +14,6 @@
 
 namespace tistsl::stages {
 
-// How one video holds both views.
-enum class StackLayout {
-  kNone,        // not stacked (two videos or two folders)
-  kTopBottom,   // left in the top half, right in the bottom half (SCARED rgb.mp4)
-  kSideBySide,  // left in the left half, right in the right half
-};
-
 // True for the video extensions a stereo directory may hold (case-insensitive): mp4, avi, mkv,
 // mov.
 bool is_video_file(const std::string& path);
@@ -51,11 +44,8 @@ class VideoReader {
   cv::Size size_;
 };
 
-// Size of one view of a stacked frame of `frame_size`. Throws std::runtime_error naming `path`
-// for kNone, or when the stacked dimension is odd.
-cv::Size stacked_view_size(cv::Size frame_size, StackLayout layout, const std::string& path);
-
-// Splits a stacked frame into its two views (deep copies, so they outlive the frame).
-void split_stacked(const cv::Mat& frame, StackLayout layout, cv::Mat& left, cv::Mat& right);
+// The name of frame `index` of a video, "frame_%06d" (index 42 -> "frame_000042"): the frame
+// name of both video pair sources, so two videos and one stacked video name frames alike.
+std::string video_frame_name(std::size_t index);
 
 }  // namespace tistsl::stages

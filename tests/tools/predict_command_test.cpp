@@ -9,6 +9,7 @@
 #include <string>
 
 #include "model/safetensors.h"
+#include "stages/io/image_file.h"
 #include "stages/io/pfm.h"
 #include "stages/network/image_tensor.h"
 #include "tests/test_paths.h"
@@ -37,7 +38,7 @@ TEST(PredictCommand, MatchesTheOfficialCodeOnTheParityCase) {
   write_tensor_png(fixture.at("input.left"), scratch + "/left.png");
   write_tensor_png(fixture.at("input.right"), scratch + "/right.png");
   // The fixture's inputs are integer-valued crops, so the PNG round trip is exact.
-  ASSERT_TRUE(torch::equal(stages::image_to_tensor(stages::read_image(scratch + "/left.png")),
+  ASSERT_TRUE(torch::equal(stages::image_to_tensor(stages::read_bgr_image(scratch + "/left.png")),
                            fixture.at("input.left")));
   const CommandResult run =
       run_tistsl("predict --weights " + dir + "weights.safetensors --left " + scratch +
@@ -80,7 +81,7 @@ TEST(PredictCommand, BadInputsGiveOneErrorLineAndNoOutput) {
       run_tistsl("predict --random-weights --left " + scratch + "/nope.png --right " + scratch +
                  "/nope.png --out " + out);
   EXPECT_NE(missing.status, 0);
-  EXPECT_NE(missing.output.find("error: cannot read image '" + scratch + "/nope.png'"),
+  EXPECT_NE(missing.output.find("error: image '" + scratch + "/nope.png': cannot open file"),
             std::string::npos)
       << missing.output;
   EXPECT_FALSE(std::filesystem::exists(out));

@@ -1,5 +1,7 @@
 #include "tools/cli/predict_command.h"
 
+#include <torch/torch.h>
+
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -8,9 +10,9 @@
 
 #include "pipeline/thread_budget.h"
 #include "stages/io/disparity_color.h"
+#include "stages/io/image_file.h"
 #include "stages/io/pfm.h"
 #include "stages/matchers/network_matcher.h"
-#include "stages/network/image_tensor.h"
 
 namespace tistsl::tools {
 
@@ -41,8 +43,8 @@ void run_predict(const PredictOptions& given) {
       stages::network_matcher_options_from(matcher_stage_options(options.network)));
   stages::StereoFrame pair;
   pair.name = options.left;
-  pair.left = stages::read_image(options.left);
-  pair.right = stages::read_image(options.right);
+  pair.left = stages::read_bgr_image(options.left);
+  pair.right = stages::read_bgr_image(options.right);
   const auto start = std::chrono::steady_clock::now();
   const cv::Mat disparity = matcher->process(pair);
   const double seconds =

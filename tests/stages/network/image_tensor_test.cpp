@@ -2,24 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <string>
 
-#include "tests/test_paths.h"
-
 namespace tistsl::stages {
 namespace {
-
-std::string runtime_error_of(const std::string& path) {
-  try {
-    read_image(path);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(ImageTensor, BgrMatBecomesRgbTensor) {
   const cv::Mat blue(2, 3, CV_8UC3, cv::Scalar(255, 0, 0));
@@ -77,39 +64,6 @@ TEST(ImageTensor, DisparityConversionsRejectBadShapes) {
   EXPECT_THROW(disparity_to_mat(torch::zeros({3, 3}, torch::kInt64)), std::invalid_argument);
   EXPECT_THROW(mat_to_disparity(cv::Mat(2, 2, CV_8UC1)), std::invalid_argument);
   EXPECT_THROW(mat_to_disparity(cv::Mat()), std::invalid_argument);
-}
-
-TEST(ImageTensor, ReadImageDropsAlpha) {
-  const std::string path = tistsl::testing::scratch_dir("image") + "/bgra.png";
-  cv::Mat bgra(2, 2, CV_8UC4, cv::Scalar(10, 20, 30, 40));
-  ASSERT_TRUE(cv::imwrite(path, bgra));
-  const cv::Mat image = read_image(path);
-  ASSERT_EQ(image.type(), CV_8UC3);
-  EXPECT_EQ(image.at<cv::Vec3b>(1, 1), cv::Vec3b(10, 20, 30));
-}
-
-TEST(ImageTensor, ReadImageExpandsGrayAndScales16Bit) {
-  const std::string dir = tistsl::testing::scratch_dir("image");
-  ASSERT_TRUE(cv::imwrite(dir + "/gray.png", cv::Mat(2, 2, CV_8UC1, cv::Scalar(77))));
-  const cv::Mat gray = read_image(dir + "/gray.png");
-  ASSERT_EQ(gray.type(), CV_8UC3);
-  EXPECT_EQ(gray.at<cv::Vec3b>(0, 0), cv::Vec3b(77, 77, 77));
-  cv::Mat deep(1, 2, CV_16UC3, cv::Scalar(65535, 257 * 100, 0));
-  ASSERT_TRUE(cv::imwrite(dir + "/deep.png", deep));
-  const cv::Mat scaled = read_image(dir + "/deep.png");
-  ASSERT_EQ(scaled.type(), CV_8UC3);
-  EXPECT_EQ(scaled.at<cv::Vec3b>(0, 1), cv::Vec3b(255, 100, 0));
-}
-
-TEST(ImageTensor, ReadImageMissingFileNamesThePath) {
-  const std::string path = tistsl::testing::scratch_dir("image") + "/absent.png";
-  EXPECT_EQ(runtime_error_of(path), "cannot read image '" + path + "'");
-}
-
-TEST(ImageTensor, ReadImageUndecodableFileNamesThePath) {
-  const std::string path = tistsl::testing::scratch_dir("image") + "/garbage.png";
-  std::ofstream(path) << "not a png";
-  EXPECT_EQ(runtime_error_of(path).rfind("cannot read image '" + path + "'", 0), 0u);
 }
 
 TEST(Padder, AmountsFollowInputPadder) {

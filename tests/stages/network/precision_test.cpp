@@ -7,8 +7,8 @@
 #include "model/safetensors.h"
 #include "model/tis_stereo.h"
 #include "model/weights.h"
+#include "stages/io/image_file.h"
 #include "stages/matchers/network_matcher.h"
-#include "stages/network/image_tensor.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {
@@ -86,8 +86,8 @@ TEST(Precision, Bf16DisparityStaysCloseToFp32OnTheEmbeddedSample) {
     StereoFrame frame;
     frame.index = static_cast<std::size_t>(i);
     frame.name = "frame_00000" + std::to_string(i);
-    frame.left = read_image(root + "sample_video/left/" + frame.name + ".png");
-    frame.right = read_image(root + "sample_video/right/" + frame.name + ".png");
+    frame.left = read_bgr_image(root + "sample_video/left/" + frame.name + ".png");
+    frame.right = read_bgr_image(root + "sample_video/right/" + frame.name + ".png");
     const cv::Mat a = fp32->process(frame), b = bf16->process(frame);
     const double mean = cv::norm(a, b, cv::NORM_L1) / static_cast<double>(a.total());
     EXPECT_LT(mean, 0.1) << frame.name;

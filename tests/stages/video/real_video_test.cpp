@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "stages/io/image_file.h"
 #include "stages/video/image_sequence.h"
 #include "stages/video/stereo_directory.h"
 #include "tests/test_paths.h"

@@ -288,12 +288,5 @@ TEST(StereoDirectory, RejectsOddStackedVideosAndAmbiguousOnes) {
   EXPECT_NE(message.find("video '" + root + "/fake/rgb.mp4'"), std::string::npos) << message;
 }
 
-TEST(StereoDirectory, ParsesStackLayouts) {
-  EXPECT_EQ(parse_stack_layout("top-bottom"), StackLayout::kTopBottom);
-  EXPECT_EQ(parse_stack_layout("side-by-side"), StackLayout::kSideBySide);
-  EXPECT_EQ(parse_stack_layout("none"), StackLayout::kNone);
-  EXPECT_THROW(parse_stack_layout("vertical"), std::invalid_argument);
-}
-
 }  // namespace
 }  // namespace tistsl::stages

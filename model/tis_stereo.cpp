@@ -247,6 +247,12 @@ void TisStereoImpl::freeze_batchnorm2d() {
   }
 }
 
+void TisStereoImpl::hold_batchnorm3d_statistics() {
+  for (auto& module : modules(/*include_self=*/false)) {
+    if (auto* bn = module->as<nn::BatchNorm3d>()) bn->options.momentum(0.0);
+  }
+}
+
 void TisStereoImpl::reset_fusion_to_identity() {
   for (auto& module : *fusion) module->as<TemporalFusion>()->reset_to_identity();
 }

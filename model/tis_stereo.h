@@ -100,6 +100,11 @@ class TisStereoImpl : public torch::nn::Module {
   // The official `freeze_bn`: BatchNorm2d modules to eval mode (BatchNorm3d keeps its mode).
   // Call after train(); train() alone does not do it.
   void freeze_batchnorm2d();
+  // BatchNorm3d keeps normalising with the statistics of each batch in training mode, but its
+  // running statistics (what inference normalises with) stay as they are: momentum 0. For
+  // fine-tuning at small batches, where the running statistics would otherwise follow the last
+  // few crops (data/weights/README.md, "Seventh pilot").
+  void hold_batchnorm3d_statistics();
   // Restores every fusion module to its identity initialisation.
   void reset_fusion_to_identity();
   int64_t igev_parameter_count() const;    // 12,598,114 for the official options

@@ -36,11 +36,20 @@
 # predicts whole frames; its pseudo labels are cut to the student's crop):
 #   F<s>   T<s> with the full-frame teacher;   FV<s>  TV<s> from F<s>, with it.
 #
+# The seventh pilot ("Seventh pilot"): since then I2V and V2V hold BatchNorm3d's running
+# statistics at their start's (train --update-bn-statistics restores the earlier behaviour, which
+# every stage above was trained with), and the video stages run with a slow teacher:
+#   M<s>   T<s> with EMA momentum 0.999, so that the teacher stays near BL3;
+#   MV<s>  V2V from M<s>'s student, momentum 0.999, 40 steps at lr 1e-5.
+# With momentum 0.999 the teacher (weights.safetensors) hardly moves in 60 steps, so the models
+# of this pilot are the students (student.safetensors), N<s>'s too.
+#
 # usage: tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
 # 80 minutes on an idle 2-core machine for the second pilot, 60 for the fifth. Stages whose
 # weights exist are skipped, interrupted ones resume; P=FILE starts from other weights;
 # STAGES="B BL1 ..." runs only the named ones (default: all; "fifth" = B BL1 BL2 BL3 and the
-# fifth pilot's N, T, TV for each seed; "sixth" = B BL1 BL2 BL3 and F, FV for each seed).
+# fifth pilot's N, T, TV for each seed; "sixth" = B BL1 BL2 BL3 and F, FV for each seed;
+# "seventh" = B BL1 BL2 BL3 and N, M, MV for each seed).
 set -euo pipefail
 
 root="${TISTSL_ROOT:-$(cd "$(dirname "$0")/.." && pwd)}"  # set when running a copy of this script
@@ -75,9 +84,12 @@ if [ "$selected" = fifth ]; then
 elif [ "$selected" = sixth ]; then
   selected="B BL1 BL2 BL3"
   for s in $seeds; do selected+=" F$s FV$s"; done
+elif [ "$selected" = seventh ]; then
+  selected="B BL1 BL2 BL3"
+  for s in $seeds; do selected+=" N$s M$s MV$s"; done
 fi
 
-stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
+stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...   (MOMENTUM=m: the teacher's EMA)
   local name="$1" kind="$2" init="$3" seed="$4" steps="$5"
   shift 5
   [ "$selected" = all ] || [[ " $selected " == *" $name "* ]] || return 0
@@ -86,7 +98,7 @@ stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...
   [ -f "$work/runs/$name/checkpoint.safetensors" ] && resume=(--resume)
   "$bin" train --stage "$kind" --init "$init" --data "${DATA:-$data}" --out "$work/runs/$name" \
     --crop 128x160 --iters 8 --clip 4 --batch 1 --steps "$steps" --threads "$threads" \
-    --seed "$seed" --momentum 0.9 --checkpoint-every 25 --log-every 10 "$@" "${resume[@]}"
+    --seed "$seed" --momentum "${MOMENTUM:-0.9}" --checkpoint-every 25 --log-every 10 "$@" "${resume[@]}"
 }
 
 video=(--keyframe-clips --fusion-lr-scale 30 --frame-augment)
@@ -106,5 +118,8 @@ for s in $seeds; do
   stage "F$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5 --full-frame-teacher
   stage "FV$s" v2v "$work/runs/F$s/weights.safetensors" "$s" 40 "${video[@]}" --lr 1e-5 \
     --full-frame-teacher
+  MOMENTUM=0.999 stage "M$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5
+  MOMENTUM=0.999 stage "MV$s" v2v "$work/runs/M$s/student.safetensors" "$s" 40 "${video[@]}" \
+    --lr 1e-5
 done
 echo "weights: $work/runs/*/weights.safetensors"

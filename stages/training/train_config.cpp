@@ -21,6 +21,9 @@ void validate_ablations(const TrainConfig& c, TrainingStage stage) {
             "--no-video, --no-fvp and --no-stcfm apply to --stage i2v or v2v, not pretrain");
     require(!c.full_frame_teacher,
             "--full-frame-teacher applies to --stage i2v or v2v, not pretrain");
+    require(!c.update_bn_statistics,
+            "--update-bn-statistics applies to --stage i2v or v2v (pretraining always updates "
+            "them)");
   } else if (stage == TrainingStage::kI2V) {
     require(!c.no_stcfm, "--no-stcfm applies to --stage v2v (I2V has no ST-CFM)");
     require(!(c.no_video && c.no_fvp), "--no-fvp changes the clip term that --no-video removes");
@@ -161,6 +164,7 @@ std::string training_identity_json(const TrainConfig& c) {
   if (c.frame_augment) identity["frame_augment"] = true;
   if (c.keyframe_clips) identity["keyframe_clips"] = true;
   if (c.full_frame_teacher) identity["full_frame_teacher"] = true;
+  if (c.update_bn_statistics) identity["update_bn_statistics"] = true;
   if (c.warm_start >= 0) identity["warm_start"] = c.warm_start;
   if (c.temporal_filter >= 0) identity["temporal_filter"] = c.temporal_filter;
   if (c.temporal_filter_px > 0) identity["temporal_filter_px"] = c.temporal_filter_px;

@@ -52,6 +52,12 @@ struct TrainConfig {
   // Not in the paper: the teacher predicts each clip frame whole and its pseudo labels are cut
   // to the student's crop (AugmentOptions::full_frame_teacher), instead of predicting the crop.
   bool full_frame_teacher = false;
+  // I2V and V2V hold BatchNorm3d's running statistics at those of --init (TisStereo::
+  // hold_batchnorm3d_statistics); true lets them follow the student's batches, as IGEV's
+  // training does. Pretraining always updates them. A decision, not in the paper: at batch 1
+  // the running statistics of a 60-step stage are those of its last few crops, and they cost the
+  // video-trained student 19% of its EPE (data/weights/README.md, "Seventh pilot").
+  bool update_bn_statistics = false;
   // TisOptions::temporal_filter and temporal_filter_px (FVP/BVP, not in the paper); -1 = the
   // architecture's own.
   double temporal_filter = -1.0;

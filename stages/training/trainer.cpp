@@ -126,6 +126,7 @@ TrainerOptions trainer_options(const TrainConfig& config, torch::Device device) 
   options.no_fvp = config.no_fvp;
   options.no_stcfm = config.no_stcfm;
   options.keyframe_clips = config.keyframe_clips;
+  options.update_bn_statistics = config.update_bn_statistics;
   options.device = device;
   return options;
 }
@@ -161,6 +162,7 @@ Trainer::Trainer(const TrainerOptions& options, model::TisStereo student)
   student_->train();
   student_->freeze_batchnorm2d();
   if (options.stage == TrainingStage::kPretrain) return;
+  if (!options.update_bn_statistics) student_->hold_batchnorm3d_statistics();
   teacher_ = model::TisStereo(student_->options());
   // The student's device and dtype (float64 with --float64).
   teacher_->to(options.device, student_->parameters().front().scalar_type());

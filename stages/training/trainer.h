@@ -51,6 +51,9 @@ struct TrainerOptions {
   // (TrainingBatch::keyframes) and learns from their ground truth, so that the fusion learns
   // from exact labels what the neighbour's state is worth (not in the paper; see train_config.h).
   bool keyframe_clips = false;
+  // I2V/V2V: BatchNorm3d's running statistics follow the student's batches (IGEV) instead of
+  // staying at the initial weights' (TisStereo::hold_batchnorm3d_statistics; train_config.h).
+  bool update_bn_statistics = false;
   torch::Device device = torch::kCPU;
 };
 

@@ -211,7 +211,8 @@ TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
   const ProtocolConfig c = parse_protocol_config(
       R"({"protocol": "scared", "methods": [{"name": "a", "weights": "i2v"}], "training": {
           "common": {"fusion_lr_scale": 0.1, "frame_augment": true, "momentum": 0.99,
-                     "keyframe_clips": true, "full_frame_teacher": true},
+                     "keyframe_clips": true, "full_frame_teacher": true,
+                     "update_bn_statistics": true},
           "stages": [{"stage": "i2v", "steps": 1, "fusion_lr_scale": 0.5, "seed": 7}]}})",
       "ok.json");
   const stages::TrainConfig& t = c.training.stages[0].train;
@@ -219,6 +220,7 @@ TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
   EXPECT_TRUE(t.frame_augment);
   EXPECT_TRUE(t.keyframe_clips);
   EXPECT_TRUE(t.full_frame_teacher);
+  EXPECT_TRUE(t.update_bn_statistics);
   EXPECT_DOUBLE_EQ(t.momentum, 0.99);
   EXPECT_EQ(t.seed, 7u);
 }

@@ -46,6 +46,9 @@ void add_ablation_flags(CLI::App* command, TrainArguments& args) {
   command->add_flag("--full-frame-teacher", c.full_frame_teacher,
                     "the teacher predicts whole frames and its pseudo labels are cut to the "
                     "student's crop (not in the paper)");
+  command->add_flag("--update-bn-statistics", c.update_bn_statistics,
+                    "i2v/v2v: let BatchNorm3d's running statistics follow the student's batches, "
+                    "as IGEV's training does (default: held at those of --init)");
 }
 
 void add_distributed_options(CLI::App* command, TrainArguments& args) {

@@ -20,8 +20,8 @@
 //                        keys: warm_start, temporal_filter, temporal_filter_px, batch, clip,
 //                        crop ("HxW"), iters, lr, weight_decay, momentum, fusion_lr_scale, eps,
 //                        tau, no_video, no_fvp, no_stcfm, augment, frame_augment,
-//                        keyframe_clips, full_frame_teacher, seed, threads, device,
-//                        checkpoint_every, log_every. `seeds` (synthetic only): one fold per
+//                        keyframe_clips, full_frame_teacher, update_bn_statistics, seed,
+//                        threads, device, checkpoint_every, log_every. `seeds` (synthetic only): one fold per
 //                        training seed, each setting TrainConfig::seed of the stages trained per
 //                        fold
 //   weights              {"<fold>" | "all": {"<stage name>": "file.safetensors"}}: given

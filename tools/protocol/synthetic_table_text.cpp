@@ -221,7 +221,8 @@ json stages_json(const ProtocolConfig& c) {
                    {"augment", t.augment},
                    {"frame_augment", t.frame_augment},
                    {"keyframe_clips", t.keyframe_clips},
-                   {"full_frame_teacher", t.full_frame_teacher}};
+                   {"full_frame_teacher", t.full_frame_teacher},
+                   {"update_bn_statistics", t.update_bn_statistics}};
   }
   return out;
 }

@@ -22,7 +22,7 @@ const std::set<std::string> kTrainKeys = {
     "no_stcfm",  "augment",      "frame_augment", "keyframe_clips",
     "seed",      "threads",      "device",        "checkpoint_every",
     "log_every", "warm_start",   "temporal_filter", "temporal_filter_px",
-    "full_frame_teacher"};
+    "full_frame_teacher", "update_bn_statistics"};
 // clang-format on
 
 void read_train_keys(const Reader& r, stages::TrainConfig& c) {
@@ -54,6 +54,7 @@ void read_train_keys(const Reader& r, stages::TrainConfig& c) {
   r.get("frame_augment", c.frame_augment);
   r.get("keyframe_clips", c.keyframe_clips);
   r.get("full_frame_teacher", c.full_frame_teacher);
+  r.get("update_bn_statistics", c.update_bn_statistics);
   int64_t seed = static_cast<int64_t>(c.seed);
   r.get_int("seed", seed, 0);
   c.seed = static_cast<uint64_t>(seed);

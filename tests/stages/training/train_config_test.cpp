@@ -96,6 +96,25 @@ TEST(TrainConfig, FullFrameTeacherNeedsATeacherOnVideoAndEntersTheIdentity) {
   EXPECT_FALSE(augment_options(plain).full_frame_teacher);
 }
 
+TEST(TrainConfig, UpdateBnStatisticsIsForFineTuningAndEntersTheIdentityOnlyWhenSet) {
+  TrainConfig c = base("pretrain");
+  c.update_bn_statistics = true;
+  EXPECT_NE(error_of(c).find("--update-bn-statistics applies to --stage i2v or v2v"),
+            std::string::npos);
+  for (const char* stage : {"i2v", "v2v"}) {
+    TrainConfig fine = base(stage);
+    fine.update_bn_statistics = true;
+    EXPECT_EQ(error_of(fine), "") << stage;
+  }
+  const TrainConfig plain = base("i2v");
+  EXPECT_EQ(training_identity_json(plain).find("update_bn_statistics"), std::string::npos);
+  TrainConfig updating = plain;
+  updating.update_bn_statistics = true;
+  EXPECT_NE(training_identity_json(updating).find("\"update_bn_statistics\":true"),
+            std::string::npos);
+  EXPECT_THROW(check_resumable(training_identity_json(plain), updating, "ck"), std::runtime_error);
+}
+
 TEST(TrainConfig, WarmStartIsCheckedAndEntersTheIdentityOnlyWhenSet) {
   TrainConfig c = base("i2v");
   EXPECT_EQ(training_identity_json(c).find("warm_start"), std::string::npos);

@@ -258,6 +258,54 @@ TEST(Trainer, TeacherPassesLeaveTheTeacherUntouched) {
   }
 }
 
+// The running statistics of every BatchNorm3d of `net` (copies).
+std::vector<torch::Tensor> batchnorm3d_statistics(const model::TisStereo& net) {
+  std::vector<torch::Tensor> statistics;
+  for (const auto& module : net->modules(false)) {
+    if (auto* bn = module->as<torch::nn::BatchNorm3d>()) {
+      statistics.push_back(bn->running_mean.clone());
+      statistics.push_back(bn->running_var.clone());
+    }
+  }
+  return statistics;
+}
+
+// Whether a step changed any of them, and whether every BatchNorm3d still trains on batch
+// statistics.
+bool step_moves_batchnorm3d_statistics(const TrainerOptions& options) {
+  Trainer trainer = make_trainer(options);
+  const std::vector<torch::Tensor> before = batchnorm3d_statistics(trainer.student());
+  EXPECT_FALSE(before.empty());
+  trainer.step(tiny_batch(10));
+  const std::vector<torch::Tensor> after = batchnorm3d_statistics(trainer.student());
+  for (const auto& module : trainer.student()->modules(false)) {
+    if (module->as<torch::nn::BatchNorm3d>()) {
+      EXPECT_TRUE(module->is_training());
+    }
+  }
+  if (trainer.has_teacher()) {  // the teacher's statistics are the student's (ema_update)
+    const std::vector<torch::Tensor> teacher = batchnorm3d_statistics(trainer.teacher());
+    for (std::size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(teacher[i], after[i]));
+  }
+  bool moved = false;
+  for (std::size_t i = 0; i < before.size(); ++i) moved |= !torch::equal(before[i], after[i]);
+  return moved;
+}
+
+TEST(Trainer, FineTuningHoldsTheBatchNorm3dRunningStatisticsUnlessAskedToUpdate) {
+  EXPECT_TRUE(step_moves_batchnorm3d_statistics(tiny_options(TrainingStage::kPretrain)));
+  EXPECT_FALSE(step_moves_batchnorm3d_statistics(tiny_options(TrainingStage::kI2V)));
+  EXPECT_FALSE(step_moves_batchnorm3d_statistics(tiny_options(TrainingStage::kV2V)));
+  TrainerOptions updating = tiny_options(TrainingStage::kI2V);
+  updating.update_bn_statistics = true;
+  EXPECT_TRUE(step_moves_batchnorm3d_statistics(updating));
+  TrainConfig config;
+  config.stage = "v2v";
+  EXPECT_FALSE(trainer_options(config, torch::kCPU).update_bn_statistics);
+  config.update_bn_statistics = true;
+  EXPECT_TRUE(trainer_options(config, torch::kCPU).update_bn_statistics);
+}
+
 TEST(Trainer, GradientHookSeesGradientsBeforeClipping) {
   Trainer trainer = make_trainer(tiny_options(TrainingStage::kPretrain));
   double hook_norm = -1;

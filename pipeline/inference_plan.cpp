@@ -7,9 +7,6 @@
 namespace tistsl::pipeline {
 
 void validate(const InferencePlan& plan, bool calibrated) {
-  if (plan.mode != "ip" && plan.mode != "fvp" && plan.mode != "bidirectional") {
-    throw std::invalid_argument("--mode must be ip, fvp or bidirectional, got '" + plan.mode + "'");
-  }
   if (plan.point_cloud && !calibrated) {
     throw std::invalid_argument(
         "--ply needs a calibrated input (calibration.yaml or --calibration) for the 3-D points");
@@ -28,7 +25,7 @@ InferenceStages assemble_stages(const StageRegistry& registry, const InferencePl
     s.transforms.push_back({name, registry.create_transform(name, o)});
   }
   s.matcher = {plan.matcher, registry.create_matcher(plan.matcher, o)};
-  const bool bidirectional = plan.mode == "bidirectional";
+  const bool bidirectional = plan.mode == stages::InferenceMode::kBidirectional;
   if (bidirectional) {
     if (!s.matcher.stage->temporal()) {
       throw std::invalid_argument("--mode bidirectional needs a temporal matcher; '" +
@@ -60,8 +57,9 @@ InferenceStages assemble_stages(const StageRegistry& registry, const InferencePl
 
 RunReport run_inference(stages::StereoSequence& source, InferenceStages& stages,
                         const InferencePlan& plan) {
-  return plan.mode == "bidirectional" ? run_bidirectional(source, stages, plan.graph)
-                                      : run_online(source, stages, plan.graph);
+  return plan.mode == stages::InferenceMode::kBidirectional
+             ? run_bidirectional(source, stages, plan.graph)
+             : run_online(source, stages, plan.graph);
 }
 
 }  // namespace tistsl::pipeline

@@ -8,13 +8,14 @@
 
 #include "pipeline/inference_graph.h"
 #include "pipeline/stage_registry.h"
+#include "stages/matchers/inference_mode.h"
 #include "stages/stage.h"
 
 namespace tistsl::pipeline {
 
 struct InferencePlan {
-  std::string matcher = "sgbm";         // registry name of the matcher
-  std::string mode = "fvp";             // ip | fvp | bidirectional
+  std::string matcher = "sgbm";  // registry name of the matcher
+  stages::InferenceMode mode = stages::InferenceMode::kForward;
   std::vector<std::string> transforms;  // frame transforms, in order
   std::vector<std::string> post;        // extra post-processes, before depth and colour
   bool vis_frames = true;               // vis/NAME.png
@@ -27,8 +28,7 @@ struct InferencePlan {
   GraphOptions graph;
 };
 
-// Throws std::invalid_argument naming the rule for an unknown mode, or a point cloud without
-// calibration.
+// Throws std::invalid_argument naming the rule for a point cloud without calibration.
 void validate(const InferencePlan& plan, bool calibrated);
 
 // Creates every stage of `plan` from `registry` for a sequence that is (or is not) `calibrated`:

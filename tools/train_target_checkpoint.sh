@@ -40,7 +40,9 @@
 # statistics at their start's (train --update-bn-statistics restores the earlier behaviour, which
 # every stage above was trained with), and the video stages run with a slow teacher:
 #   M<s>   T<s> with EMA momentum 0.999, so that the teacher stays near BL3;
-#   MV<s>  V2V from M<s>'s student, momentum 0.999, 40 steps at lr 1e-5.
+#   MV<s>  V2V from M<s>'s student, momentum 0.999, 40 steps at lr 1e-5;
+#   Q<s>   M<s> with --no-fvp (Table III row 3: the student learns from video in IP mode);
+#   MN<s>  MV<s> with --no-stcfm (Table III row 4: V2V without the confidence weight).
 # With momentum 0.999 the teacher (weights.safetensors) hardly moves in 60 steps, so the models
 # of this pilot are the students (student.safetensors), N<s>'s too.
 #
@@ -49,7 +51,7 @@
 # weights exist are skipped, interrupted ones resume; P=FILE starts from other weights;
 # STAGES="B BL1 ..." runs only the named ones (default: all; "fifth" = B BL1 BL2 BL3 and the
 # fifth pilot's N, T, TV for each seed; "sixth" = B BL1 BL2 BL3 and F, FV for each seed;
-# "seventh" = B BL1 BL2 BL3 and N, M, MV for each seed).
+# "seventh" = B BL1 BL2 BL3 and N, M, MV, Q, MN for each seed).
 set -euo pipefail
 
 root="${TISTSL_ROOT:-$(cd "$(dirname "$0")/.." && pwd)}"  # set when running a copy of this script
@@ -86,7 +88,7 @@ elif [ "$selected" = sixth ]; then
   for s in $seeds; do selected+=" F$s FV$s"; done
 elif [ "$selected" = seventh ]; then
   selected="B BL1 BL2 BL3"
-  for s in $seeds; do selected+=" N$s M$s MV$s"; done
+  for s in $seeds; do selected+=" N$s M$s MV$s Q$s MN$s"; done
 fi
 
 stage() {  # stage NAME STAGE INIT SEED STEPS extra-args...   (MOMENTUM=m: the teacher's EMA)
@@ -121,5 +123,8 @@ for s in $seeds; do
   MOMENTUM=0.999 stage "M$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5
   MOMENTUM=0.999 stage "MV$s" v2v "$work/runs/M$s/student.safetensors" "$s" 40 "${video[@]}" \
     --lr 1e-5
+  MOMENTUM=0.999 stage "Q$s" i2v "$bl3" "$s" 60 "${video[@]}" "${filter[@]}" --lr 2e-5 --no-fvp
+  MOMENTUM=0.999 stage "MN$s" v2v "$work/runs/M$s/student.safetensors" "$s" 40 "${video[@]}" \
+    --lr 1e-5 --no-stcfm
 done
 echo "weights: $work/runs/*/weights.safetensors"

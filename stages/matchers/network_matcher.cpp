@@ -21,7 +21,7 @@ class NetworkMatcher : public MatcherStage {
       : network_(std::move(network)),
         options_(options),
         device_(parse_device(options.device)),
-        precision_(parse_precision(options.precision, device_)),
+        precision_(resolve_precision(options.precision, device_)),
         summary_(std::move(summary)) {
     if (options.iters < 1) {
       throw std::invalid_argument("--iters must be >= 1, got " + std::to_string(options.iters));
@@ -74,12 +74,9 @@ NetworkMatcherOptions network_matcher_options_from(const StageOptions& s) {
   o.preset = s.get("preset");
   o.iters = s.get_int("iters", o.iters);
   o.device = s.get("device", o.device);
-  o.precision = s.get("precision", o.precision);
-  const std::string mode = s.get("mode", "fvp");
-  if (mode != "ip" && mode != "fvp" && mode != "bidirectional") {
-    throw std::invalid_argument("--mode must be ip, fvp or bidirectional, got '" + mode + "'");
-  }
-  o.temporal = mode != "ip";
+  if (s.contains("precision")) o.precision = parse_precision_choice(s.get("precision"));
+  o.temporal =
+      parse_inference_mode(s.get("mode", "fvp"), "stage option 'mode'") != InferenceMode::kImage;
   o.temporal_filter = s.get_double("temporal_filter", o.temporal_filter);
   o.temporal_filter_px = s.get_double("temporal_filter_px", o.temporal_filter_px);
   return o;
@@ -93,7 +90,6 @@ std::unique_ptr<MatcherStage> create_network_matcher(model::TisStereo network,
 
 std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& o) {
   const torch::Device device = parse_device(o.device);  // fail before loading anything
-  parse_precision(o.precision, device);
   if (o.weights.empty() && !o.random_weights) {
     throw std::invalid_argument("no weights given: pass --weights FILE (or --random-weights)");
   }

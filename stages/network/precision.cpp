@@ -32,15 +32,13 @@ bool native_bf16(const torch::Device& device) {
   return cpu;
 }
 
-Precision parse_precision(const std::string& name, const torch::Device& device) {
-  if (name == "fp32") return Precision::kFloat32;
-  if (name == "bf16") return Precision::kBFloat16;
-  if (name == "auto") return native_bf16(device) ? Precision::kBFloat16 : Precision::kFloat32;
-  throw std::invalid_argument("--precision must be fp32, bf16 or auto, got '" + name + "'");
+Precision resolve_precision(const PrecisionChoice& choice, const torch::Device& device) {
+  if (choice) return *choice;
+  return native_bf16(device) ? Precision::kBFloat16 : Precision::kFloat32;
 }
 
-std::string precision_name(Precision precision) {
-  return precision == Precision::kBFloat16 ? "bf16" : "fp32";
+Precision parse_precision(const std::string& name, const torch::Device& device) {
+  return resolve_precision(parse_precision_choice(name), device);
 }
 
 PrecisionScope::PrecisionScope(Precision precision, const torch::Device& device)

@@ -5,16 +5,16 @@
 
 #include <string>
 
+#include "stages/network/precision_choice.h"
+
 namespace tistsl::stages {
 
-enum class Precision { kFloat32, kBFloat16 };
+// The choice made: auto is bf16 where `device` computes bf16 natively (native_bf16), fp32
+// elsewhere.
+Precision resolve_precision(const PrecisionChoice& choice, const torch::Device& device);
 
-// "fp32" | "bf16" | "auto"; auto is bf16 where `device` computes bf16 natively (native_bf16) and
-// fp32 elsewhere. Throws std::invalid_argument naming the accepted values.
+// parse_precision_choice, then resolve_precision: for a stage option's text.
 Precision parse_precision(const std::string& name, const torch::Device& device = torch::kCPU);
-
-// "fp32" | "bf16", the names parse_precision reads.
-std::string precision_name(Precision precision);
 
 // Whether bf16 runs at least as fast as fp32 here: a GPU, or a CPU with AVX-512 BF16 or AMX
 // (read from /proc/cpuinfo; false where that is absent). Elsewhere oneDNN emulates bf16 with

@@ -54,7 +54,11 @@ TEST(BenchCommand, PipelineSubcommandPrintsATable) {
 TEST(BenchCommand, RejectsTheOfflineMode) {
   const CommandResult bad = run_tistsl("bench" + kSmallSynthetic + " --mode bidirectional");
   EXPECT_NE(bad.status, 0);
-  EXPECT_EQ(bad.output.rfind("error: bench --mode must be ip or fvp", 0), 0u) << bad.output;
+  EXPECT_EQ(bad.output.rfind("error: --mode must be ip or fvp (bench runs the online graph), got "
+                             "'bidirectional'",
+                             0),
+            0u)
+      << bad.output;
 }
 
 }  // namespace

@@ -44,10 +44,6 @@ class FirstFrames : public stages::StereoSequence {
 };
 
 pipeline::InferencePlan make_plan(const BenchOptions& o, const std::string& out) {
-  if (o.network.mode != "ip" && o.network.mode != "fvp") {
-    throw std::invalid_argument("bench --mode must be ip or fvp (the online graph), got '" +
-                                o.network.mode + "'");
-  }
   if (o.frames < 1) throw std::invalid_argument("--frames must be >= 1, got 0");
   pipeline::InferencePlan plan;
   plan.matcher = o.network.matcher;
@@ -102,9 +98,9 @@ nlohmann::json bench_json(const BenchOptions& o, const std::string& input,
       {"height", sequence.image_size().height},
       {"matcher", matcher_name},
       {"summary", matcher.summary()},
-      {"mode", matcher.temporal() ? o.network.mode : "ip"},
+      {"mode", matcher.temporal() ? stages::inference_mode_name(o.network.mode) : "ip"},
       {"iters", o.network.iters},
-      {"precision", o.network.precision},
+      {"precision", stages::precision_choice_name(o.network.precision)},
       {"precision_reason", o.network.precision_reason},
       {"weights", o.network.weights},
       {"device", o.network.device},
@@ -198,7 +194,10 @@ namespace {
 void add_options(CLI::App* c, const std::shared_ptr<BenchOptions>& o) {
   c->add_option("input", o->input, "video directory (default: the real video, else synthetic)");
   c->add_option("--source", o->source, "source stage")->capture_default_str();
-  add_matcher_flags(c, o->network, {true, "ip | fvp"});
+  add_matcher_flags(c, o->network,
+                    {true,
+                     {stages::InferenceMode::kImage, stages::InferenceMode::kForward},
+                     " (bench runs the online graph)"});
   c->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   c->add_option("--frames", o->frames, "timed frames")->capture_default_str();
   c->add_option("--warmup", o->warmup, "untimed matcher calls first")->capture_default_str();

@@ -12,6 +12,7 @@
 #include "stages/network/network_loading.h"
 #include "stages/network/op_profiler.h"
 #include "stages/network/precision.h"
+#include "tools/cli/matcher_flags.h"
 
 namespace tistsl::tools {
 
@@ -28,11 +29,7 @@ void validate(const BenchModelOptions& o) {
     throw std::invalid_argument("--height and --width must be positive multiples of 32, got " +
                                 std::to_string(o.height) + "x" + std::to_string(o.width));
   }
-  if (o.mode != "ip" && o.mode != "fvp") {
-    throw std::invalid_argument("--mode must be ip or fvp, got '" + o.mode + "'");
-  }
   if (o.reps < 1) throw std::invalid_argument("--reps must be >= 1, got " + std::to_string(o.reps));
-  if (o.iters < 1) throw std::invalid_argument("--iters must be >= 1");
 }
 
 // GFLOP/s of a GRU-sized 3x3 convolution (384 -> 128 channels at 64x80), the machine's
@@ -79,7 +76,7 @@ void run_bench_model(const BenchModelOptions& o) {
   validate(o);
   pipeline::ThreadBudget budget(o.threads);
   const torch::Device device = stages::parse_device(o.device);
-  const stages::Precision precision = stages::parse_precision(o.precision, device);
+  const stages::Precision precision = stages::resolve_precision(o.precision, device);
   torch::manual_seed(0);
   model::TisStereo network(model::TisOptions::preset(o.preset));
   network->to(device);
@@ -87,7 +84,7 @@ void run_bench_model(const BenchModelOptions& o) {
   c10::InferenceMode inference;
   const auto image = [&] { return torch::rand({1, 3, o.height, o.width}, device) * 255; };
   const torch::Tensor left = image(), right = image();
-  const bool stream = o.mode == "fvp";
+  const bool stream = o.mode == stages::InferenceMode::kForward;
   model::TemporalState state;
   const auto run_once = [&] {
     const stages::PrecisionScope scope(precision, device);
@@ -123,7 +120,7 @@ void run_bench_model(const BenchModelOptions& o) {
   nlohmann::json out = {{"height", o.height},
                         {"width", o.width},
                         {"iters", o.iters},
-                        {"mode", o.mode},
+                        {"mode", stages::inference_mode_name(o.mode)},
                         {"precision", stages::precision_name(precision)},
                         {"preset", o.preset},
                         {"device", o.device},
@@ -145,9 +142,11 @@ void add_bench_model_command(CLI::App& bench) {
   command->add_option("--height", o->height, "input height (multiple of 32)")
       ->capture_default_str();
   command->add_option("--width", o->width, "input width (multiple of 32)")->capture_default_str();
-  command->add_option("--iters", o->iters, "GRU iterations")->capture_default_str();
-  command->add_option("--mode", o->mode, "ip | fvp (streaming)")->capture_default_str();
-  command->add_option("--precision", o->precision, "fp32 | bf16 | auto")->capture_default_str();
+  add_iters_option(command, o->iters);
+  add_mode_option(command, o->mode,
+                  {stages::InferenceMode::kImage, stages::InferenceMode::kForward},
+                  " (fvp: a stream)");
+  add_precision_option(command, o->precision);
   command->add_option("--preset", o->preset, "official | small")->capture_default_str();
   command->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
   command->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();

@@ -5,14 +5,18 @@
 #include <cstdint>
 #include <string>
 
+#include "stages/matchers/inference_mode.h"
+#include "stages/network/precision_choice.h"
+
 namespace tistsl::tools {
 
 struct BenchModelOptions {
-  int64_t height = 256;     // pixels, a multiple of 32
-  int64_t width = 320;      // pixels, a multiple of 32
-  int64_t iters = 12;       // GRU iterations (inference: last one upsampled)
-  std::string mode = "ip";  // ip: independent pairs; fvp: a stream, each frame fusing the last
-  std::string precision = "fp32";  // fp32 | bf16
+  int64_t height = 256;  // pixels, a multiple of 32
+  int64_t width = 320;   // pixels, a multiple of 32
+  int64_t iters = 12;    // GRU iterations (inference: last one upsampled)
+  // ip: independent pairs; fvp: a stream, each frame fusing the last
+  stages::InferenceMode mode = stages::InferenceMode::kImage;
+  stages::PrecisionChoice precision = stages::Precision::kFloat32;  // nullopt = auto
   std::string preset = "official";
   std::string device = "cpu";
   int threads = 2;

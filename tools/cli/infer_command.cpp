@@ -51,6 +51,10 @@ stages::StageOptions stage_options(const InferOptions& o) {
   return s;
 }
 
+bool bidirectional(stages::InferenceMode mode) {
+  return mode == stages::InferenceMode::kBidirectional;
+}
+
 pipeline::InferencePlan make_plan(const InferOptions& o) {
   pipeline::InferencePlan plan;
   plan.matcher = o.network.matcher;
@@ -65,9 +69,8 @@ pipeline::InferencePlan make_plan(const InferOptions& o) {
   plan.progress_out = &std::cerr;
   plan.options = stage_options(o);
   plan.graph.window = o.window;
-  plan.graph.max_in_flight = o.max_in_flight > 0
-                                 ? o.max_in_flight
-                                 : (o.network.mode == "bidirectional" ? 2 * o.window : 4);
+  plan.graph.max_in_flight =
+      o.max_in_flight > 0 ? o.max_in_flight : (bidirectional(o.network.mode) ? 2 * o.window : 4);
   plan.graph.st_cfm = stages::st_cfm_options_from(plan.options);
   return plan;
 }
@@ -148,9 +151,9 @@ nlohmann::json run_json(const InferOptions& o, const pipeline::InferencePlan& pl
           {"matcher",
            {{"name", plan.matcher},
             {"summary", stages.matcher.stage->summary()},
-            {"mode", plan.mode},
+            {"mode", stages::inference_mode_name(plan.mode)},
             {"iters", o.network.iters},
-            {"precision", o.network.precision},
+            {"precision", stages::precision_choice_name(o.network.precision)},
             {"precision_reason", o.network.precision_reason},
             {"device", o.network.device},
             {"weights", o.network.weights},
@@ -173,7 +176,8 @@ void print_start(const InferOptions& given, const InferOptions& o,
   std::cout << "input: " << input << " (" << sequence.size() << " frames, "
             << sequence.image_size().width << "x" << sequence.image_size().height
             << (sequence.geometry() ? ", calibrated" : ", no calibration: no depth") << ")\n"
-            << "matcher: " << plan.matcher << " (" << matcher.summary() << "), mode " << plan.mode
+            << "matcher: " << plan.matcher << " (" << matcher.summary() << "), mode "
+            << stages::inference_mode_name(plan.mode)
             << (o.network.embedded_weights
                     ? "; the embedded checkpoint (trained on synthetic video only), since no "
                       "--weights were given"
@@ -182,8 +186,8 @@ void print_start(const InferOptions& given, const InferOptions& o,
                     : "")
             << "\n";
   if (plan.matcher != "sgbm") {
-    std::cout << "precision: " << o.network.precision << " (" << o.network.precision_reason
-              << ")\n";
+    std::cout << "precision: " << stages::precision_choice_name(o.network.precision) << " ("
+              << o.network.precision_reason << ")\n";
   }
 }
 
@@ -220,7 +224,7 @@ void run_infer_on(const InferOptions& given, pipeline::StageRegistry& registry,
     throw std::runtime_error("input '" + input + "': no frames in the chosen range");
   }
   // The two branches of the bidirectional graph run at once: each gets half of the cores.
-  if (plan.mode == "bidirectional") torch::set_num_threads(std::max(1, budget.threads() / 2));
+  if (bidirectional(plan.mode)) torch::set_num_threads(std::max(1, budget.threads() / 2));
   pipeline::InferenceStages stages =
       pipeline::assemble_stages(registry, plan, sequence.geometry().has_value());
   auto names = std::make_shared<std::vector<std::string>>();

@@ -3,11 +3,55 @@
 #include <torch/torch.h>
 
 #include <filesystem>
+#include <optional>
+#include <stdexcept>
 
 #include "stages/network/network_loading.h"
 #include "stages/network/precision.h"
 
 namespace tistsl::tools {
+
+void add_mode_option(CLI::App* c, stages::InferenceMode& mode,
+                     const std::vector<stages::InferenceMode>& allowed, const std::string& reason) {
+  std::string help;
+  for (stages::InferenceMode m : allowed) {
+    help += (help.empty() ? "" : " | ") + std::string(stages::inference_mode_name(m));
+  }
+  c->add_option_function<std::string>(
+       "--mode",
+       [&mode, allowed, reason](const std::string& name) {
+         const std::optional<stages::InferenceMode> found =
+             stages::find_inference_mode(name, allowed);
+         if (!found) {
+           throw std::invalid_argument("--mode " + stages::inference_mode_rule(allowed) + reason +
+                                       ", got '" + name + "'");
+         }
+         mode = *found;
+       },
+       help + reason)
+      ->default_str(stages::inference_mode_name(mode));
+}
+
+void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
+  c->add_option_function<std::string>(
+       "--precision",
+       [&precision](const std::string& name) { precision = stages::parse_precision_choice(name); },
+       "fp32 | bf16 | auto (bf16 where the device has it natively)")
+      ->default_str(stages::precision_choice_name(precision));
+}
+
+void add_iters_option(CLI::App* c, int64_t& iters) {
+  c->add_option_function<int64_t>(
+       "--iters",
+       [&iters](int64_t value) {
+         if (value < 1) {
+           throw std::invalid_argument("--iters must be >= 1, got " + std::to_string(value));
+         }
+         iters = value;
+       },
+       "GRU iterations")
+      ->default_str(std::to_string(iters));
+}
 
 void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& choices) {
   if (choices.matcher) {
@@ -22,11 +66,9 @@ void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& c
   c->add_flag("--random-weights", f.random_weights, "tis with seeded random weights (smoke run)")
       ->excludes(weights);
   c->add_option("--preset", f.preset, "tis architecture (official|small); default: from weights");
-  c->add_option("--mode", f.mode, choices.modes)->capture_default_str();
-  c->add_option("--iters", f.iters, "GRU iterations")->capture_default_str();
-  c->add_option("--precision", f.precision,
-                "fp32 | bf16 | auto (bf16 where the device has it natively)")
-      ->capture_default_str();
+  add_mode_option(c, f.mode, choices.modes, choices.modes_reason);
+  add_iters_option(c, f.iters);
+  add_precision_option(c, f.precision);
   c->add_option("--device", f.device, "cpu | cuda | cuda:N")->capture_default_str();
   c->add_option("--temporal-filter", f.temporal_filter,
                 "tis FVP/BVP: the temporal filter's weight, 0..1 (0 = the paper's modes; default: "
@@ -48,11 +90,11 @@ MatcherFlags resolve_matcher_flags(MatcherFlags f) {
   }
   if (f.matcher == "auto") f.matcher = (!f.weights.empty() || f.random_weights) ? "tis" : "sgbm";
   f.precision_reason = "requested";
-  if (f.precision == "auto") {
+  if (!f.precision) {
     const bool gpu = f.device.rfind("cuda", 0) == 0;
     const stages::Precision precision =
-        stages::parse_precision("auto", gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
-    f.precision = stages::precision_name(precision);
+        stages::resolve_precision(f.precision, gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
+    f.precision = precision;
     f.precision_reason = precision == stages::Precision::kBFloat16
                              ? (gpu ? "auto: a GPU" : "auto: this CPU has native bf16")
                              : "auto: this CPU has no native bf16";
@@ -65,9 +107,9 @@ stages::StageOptions matcher_stage_options(const MatcherFlags& f) {
                                {"random_weights", f.random_weights ? "true" : "false"},
                                {"preset", f.preset},
                                {"iters", std::to_string(f.iters)},
-                               {"precision", f.precision},
+                               {"precision", stages::precision_choice_name(f.precision)},
                                {"device", f.device},
-                               {"mode", f.mode}};
+                               {"mode", stages::inference_mode_name(f.mode)}};
   // Only when given, so that the weights' own values stay the default.
   const auto exact = stages::exact_number_text;
   if (f.temporal_filter != -1) options.set("temporal_filter", exact(f.temporal_filter));

@@ -5,20 +5,23 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <string>
+#include <vector>
 
+#include "stages/matchers/inference_mode.h"
+#include "stages/network/precision_choice.h"
 #include "stages/stage.h"
 
 namespace tistsl::tools {
 
 struct MatcherFlags {
-  std::string matcher = "auto";    // tis | sgbm | plugin; auto: tis with weights, else sgbm
-  std::string weights;             // safetensors checkpoint; none: the embedded one (tis, auto)
-  bool random_weights = false;     // tis with seeded random weights (smoke runs)
-  std::string preset;              // tis architecture; default: read from the weights
-  std::string mode = "fvp";        // ip | fvp | bidirectional, as the command allows
-  int64_t iters = 12;              // GRU iterations (paper: 12 at inference)
-  std::string precision = "auto";  // fp32 | bf16 | auto (stages/network/precision.h)
-  std::string device = "cpu";      // cpu | cuda | cuda:N
+  std::string matcher = "auto";  // tis | sgbm | plugin; auto: tis with weights, else sgbm
+  std::string weights;           // safetensors checkpoint; none: the embedded one (tis, auto)
+  bool random_weights = false;   // tis with seeded random weights (smoke runs)
+  std::string preset;            // tis architecture; default: read from the weights
+  stages::InferenceMode mode = stages::InferenceMode::kForward;  // as the command allows
+  int64_t iters = 12;                 // GRU iterations (paper: 12 at inference)
+  stages::PrecisionChoice precision;  // nullopt = auto; resolved: fp32 or bf16
+  std::string device = "cpu";         // cpu | cuda | cuda:N
   // TisOptions::temporal_filter / temporal_filter_px for this run; -1 = the weights' own.
   double temporal_filter = -1;
   double temporal_filter_px = -1;
@@ -31,8 +34,23 @@ struct MatcherFlags {
 // What a command offers: `predict` runs the network only, so it has no --matcher.
 struct MatcherFlagChoices {
   bool matcher = true;
-  std::string modes = "ip | fvp | bidirectional";
+  std::vector<stages::InferenceMode> modes = stages::all_inference_modes();
+  std::string modes_reason;  // why the others are not offered, said with the rule
 };
+
+// Declares --mode on `command`: a name of one of `allowed`, read into `mode` with
+// stages::find_inference_mode as the flag is parsed; any other is the one error line
+// "--mode must be ip or fvp<reason>, got 'x'". Shared with `bench model`.
+void add_mode_option(CLI::App* command, stages::InferenceMode& mode,
+                     const std::vector<stages::InferenceMode>& allowed,
+                     const std::string& reason = "");
+
+// Declares --precision: fp32 | bf16 | auto (nullopt), read as it is parsed.
+void add_precision_option(CLI::App* command, stages::PrecisionChoice& precision);
+
+// Declares --iters, GRU iterations, a positive integer (checked as it is parsed, with the one
+// error line "--iters must be >= 1, got 0").
+void add_iters_option(CLI::App* command, int64_t& iters);
 
 // Declares --matcher (when offered), --weights, --random-weights, --preset, --mode, --iters,
 // --precision and --device on `command`, with the current values of `flags` as defaults.

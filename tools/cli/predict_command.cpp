@@ -24,10 +24,6 @@ void ensure_parent_directory(const std::string& path) {
 }
 
 void validate(const PredictOptions& options) {
-  if (options.network.mode != "ip") {
-    throw std::invalid_argument("--mode must be ip for one pair (got '" + options.network.mode +
-                                "'); video modes need a sequence");
-  }
   if (options.out.empty()) throw std::invalid_argument("--out is required");
 }
 
@@ -58,14 +54,18 @@ void run_predict(const PredictOptions& given) {
   }
   std::cout << "disparity " << disparity.cols << "x" << disparity.rows << " written to "
             << options.out << " (" << options.network.iters << " iterations, " << seconds << " s, "
-            << budget.threads() << " threads, " << options.network.precision << "; "
+            << budget.threads() << " threads, "
+            << stages::precision_choice_name(options.network.precision) << "; "
             << matcher->summary() << ")\n";
 }
 
 void add_predict_command(CLI::App& app) {
   auto options = std::make_shared<PredictOptions>();
   CLI::App* command = app.add_subcommand("predict", "disparity of one rectified stereo pair");
-  add_matcher_flags(command, options->network, {false, "ip (one pair)"});
+  add_matcher_flags(command, options->network,
+                    {false,
+                     {stages::InferenceMode::kImage},
+                     " (one pair; the video modes need a sequence: tistsl infer)"});
   command->add_option("--left", options->left, "left image")->required();
   command->add_option("--right", options->right, "right image")->required();
   command->add_option("--out", options->out, "output disparity (PFM, pixels)")->required();

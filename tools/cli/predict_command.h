@@ -14,8 +14,8 @@ struct PredictOptions {
   MatcherFlags network = [] {
     MatcherFlags f;
     f.matcher = "tis";
-    f.mode = "ip";
-    f.precision = "fp32";
+    f.mode = stages::InferenceMode::kImage;
+    f.precision = stages::Precision::kFloat32;
     return f;
   }();
   std::string left;   // left image path

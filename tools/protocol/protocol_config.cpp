@@ -10,6 +10,7 @@
 
 #include "stages/datasets/scared.h"
 #include "stages/eval/sequence_evaluator.h"
+#include "stages/matchers/inference_mode.h"
 #include "tools/protocol/config_reader.h"
 #include "tools/protocol/synthetic_config.h"
 #include "tools/protocol/training_config.h"
@@ -21,10 +22,6 @@ namespace {
 using nlohmann::json;
 using Reader = ConfigReader;
 
-bool is_mode(const std::string& mode) {
-  return mode == "ip" || mode == "fvp" || mode == "bidirectional";
-}
-
 // The entry's modes: `mode` (default fvp) or the list `modes`.
 std::vector<std::string> read_modes(const Reader& r) {
   std::vector<std::string> modes = {"fvp"};
@@ -34,8 +31,8 @@ std::vector<std::string> read_modes(const Reader& r) {
   if (modes.empty()) r.fail("modes", "must list at least one mode");
   const std::string key = r.has("modes") ? "modes" : "mode";
   for (std::size_t i = 0; i < modes.size(); ++i) {
-    if (!is_mode(modes[i])) {
-      r.fail(key, "must be ip, fvp or bidirectional, got '" + modes[i] + "'");
+    if (!stages::find_inference_mode(modes[i])) {
+      r.fail(key, stages::inference_mode_rule() + ", got '" + modes[i] + "'");
     }
     if (std::find(modes.begin(), modes.begin() + i, modes[i]) != modes.begin() + i) {
       r.fail(key, "repeats '" + modes[i] + "'");

@@ -52,9 +52,9 @@ InferOptions infer_options(const ProtocolConfig& c, const ProtocolMethod& m,
   o.out = out;
   o.network.matcher = m.matcher;
   o.network.weights = weights;
-  o.network.mode = m.mode;
+  o.network.mode = stages::parse_inference_mode(m.mode, "method '" + m.name + "' mode");
   o.network.iters = m.iters > 0 ? m.iters : c.inference.iters;
-  o.network.precision = c.inference.precision;
+  o.network.precision = stages::parse_precision_choice(c.inference.precision);
   o.network.device = c.inference.device;
   o.threads = c.inference.threads;
   o.post = m.post;

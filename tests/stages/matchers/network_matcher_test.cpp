@@ -61,15 +61,34 @@ TEST(NetworkMatcher, PadsOddSizesAndCropsBack) {
   EXPECT_EQ(disparity.size(), cv::Size(45, 20));
 }
 
+// One rule for the mode's names, wherever text enters (flags, stage options, protocol configs).
+TEST(InferenceMode, NamesEachModeAndStatesTheRuleOnce) {
+  for (InferenceMode mode : kInferenceModes) {
+    EXPECT_EQ(parse_inference_mode(inference_mode_name(mode), "--mode"), mode);
+  }
+  EXPECT_EQ(inference_mode_rule(), "must be ip, fvp or bidirectional");
+  EXPECT_EQ(inference_mode_rule({InferenceMode::kImage, InferenceMode::kForward}),
+            "must be ip or fvp");
+  EXPECT_EQ(find_inference_mode("bidirectional", {InferenceMode::kImage}), std::nullopt);
+  try {
+    parse_inference_mode("sideways", "stage option 'mode'");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "stage option 'mode' must be ip, fvp or bidirectional, got 'sideways'");
+  }
+}
+
 TEST(NetworkMatcher, ReadsItsOptionsByKey) {
   const NetworkMatcherOptions o = network_matcher_options_from(
       {{"iters", "4"}, {"mode", "ip"}, {"precision", "bf16"}, {"weights", "w.safetensors"}});
   EXPECT_EQ(o.iters, 4);
   EXPECT_FALSE(o.temporal);
-  EXPECT_EQ(o.precision, "bf16");
+  EXPECT_EQ(o.precision, Precision::kBFloat16);
+  EXPECT_EQ(network_matcher_options_from({{"precision", "auto"}}).precision, std::nullopt);
   EXPECT_EQ(o.weights, "w.safetensors");
   EXPECT_TRUE(network_matcher_options_from({{"mode", "bidirectional"}}).temporal);
   EXPECT_THROW(network_matcher_options_from({{"mode", "sideways"}}), std::invalid_argument);
+  EXPECT_THROW(network_matcher_options_from({{"precision", "fp8"}}), std::invalid_argument);
 }
 
 TEST(NetworkMatcher, RejectsMissingWeightsAndBadOptions) {
@@ -77,9 +96,6 @@ TEST(NetworkMatcher, RejectsMissingWeightsAndBadOptions) {
   NetworkMatcherOptions o;
   o.random_weights = true;
   o.preset = "small";
-  o.precision = "fp8";
-  EXPECT_THROW(create_network_matcher(o), std::invalid_argument);
-  o.precision = "fp32";
   o.iters = 0;
   EXPECT_THROW(create_network_matcher(o), std::invalid_argument);
   o.iters = 1;

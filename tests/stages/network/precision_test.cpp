@@ -20,6 +20,10 @@ TEST(Precision, ParsesNamesAndRejectsOthers) {
   EXPECT_THROW(parse_precision("fp16"), std::invalid_argument);
   EXPECT_EQ(precision_name(Precision::kFloat32), "fp32");
   EXPECT_EQ(precision_name(Precision::kBFloat16), "bf16");
+  EXPECT_EQ(parse_precision_choice("auto"), std::nullopt);
+  EXPECT_EQ(parse_precision_choice("bf16"), Precision::kBFloat16);
+  EXPECT_EQ(precision_choice_name(std::nullopt), "auto");
+  EXPECT_EQ(precision_choice_name(Precision::kFloat32), "fp32");
 }
 
 // auto follows the hardware: bf16 on a GPU, on this CPU only with native bf16 instructions.
@@ -78,7 +82,7 @@ TEST(Precision, Bf16DisparityStaysCloseToFp32OnTheEmbeddedSample) {
   NetworkMatcherOptions options;
   options.weights = root + "weights/tistsl_small_synthetic_int8.safetensors";
   auto fp32 = create_network_matcher(options);
-  options.precision = "bf16";
+  options.precision = Precision::kBFloat16;
   auto bf16 = create_network_matcher(options);
   double sum = 0.0;
   const int frames = 4;

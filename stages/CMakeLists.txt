@@ -76,6 +76,7 @@ add_library(tistsl_data
   training/one_cycle.cpp
   training/training_log.cpp
   training/train_config.cpp
+  training/train_fields.cpp
 )
 target_include_directories(tistsl_data PUBLIC ${TISTSL_ROOT})
 target_link_libraries(tistsl_data PUBLIC ${OpenCV_LIBS} PRIVATE nlohmann_json::nlohmann_json)

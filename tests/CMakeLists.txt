@@ -142,6 +142,7 @@ tistsl_add_test_binary(tistsl_tools_tests tistsl_cli
   tools/synth_command_test.cpp
   tools/eval_command_test.cpp
   tools/train_command_test.cpp
+  tools/train_fields_test.cpp
   tools/train_distributed_test.cpp
   tools/convert_command_test.cpp
   tools/config_file_test.cpp

@@ -137,42 +137,6 @@ void parse_crop(const std::string& text, TrainConfig& config) {
   config.crop_width = std::stoi(match[2].str());
 }
 
-std::string training_identity_json(const TrainConfig& c) {
-  json identity = {{"stage", c.stage},
-                   {"data", c.data},
-                   {"dataset", c.dataset},
-                   {"init", c.init},
-                   {"preset", c.preset},
-                   {"steps", c.steps},
-                   {"batch", c.batch},
-                   {"clip", c.clip},
-                   {"crop_height", c.crop_height},
-                   {"crop_width", c.crop_width},
-                   {"iters", c.iters},
-                   {"lr", c.lr},
-                   {"weight_decay", c.weight_decay},
-                   {"momentum", c.momentum},
-                   {"eps", c.eps},
-                   {"tau", c.tau},
-                   {"no_video", c.no_video},
-                   {"no_fvp", c.no_fvp},
-                   {"no_stcfm", c.no_stcfm},
-                   {"augment", c.augment},
-                   {"seed", c.seed}};
-  // Only when set, so that float32 single-process checkpoints keep their identity.
-  if (c.fusion_lr_scale != 1.0) identity["fusion_lr_scale"] = c.fusion_lr_scale;
-  if (c.frame_augment) identity["frame_augment"] = true;
-  if (c.keyframe_clips) identity["keyframe_clips"] = true;
-  if (c.full_frame_teacher) identity["full_frame_teacher"] = true;
-  if (c.update_bn_statistics) identity["update_bn_statistics"] = true;
-  if (c.warm_start >= 0) identity["warm_start"] = c.warm_start;
-  if (c.temporal_filter >= 0) identity["temporal_filter"] = c.temporal_filter;
-  if (c.temporal_filter_px > 0) identity["temporal_filter_px"] = c.temporal_filter_px;
-  if (c.float64) identity["float64"] = true;
-  if (c.world_size > 1) identity["world_size"] = c.world_size;
-  return identity.dump();
-}
-
 void check_resumable(const std::string& saved_identity, const TrainConfig& config,
                      const std::string& checkpoint_path) {
   json saved;

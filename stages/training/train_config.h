@@ -95,9 +95,10 @@ AugmentOptions augment_options(const TrainConfig& config);
 // "HxW" (e.g. "256x320") -> crop_height, crop_width; throws std::invalid_argument otherwise.
 void parse_crop(const std::string& text, TrainConfig& config);
 
-// The settings that determine the trained weights, as one JSON object (device, threads, resume,
-// checkpoint/log cadence, stop_after, engine, clips_in_flight, rank, store and timeout excluded;
-// world_size included when > 1, float64 when set).
+// The settings that determine the trained weights, as one JSON object: the rows of
+// train_fields() (train_fields.h) whose identity is kAlways, and those of kWhenChanged that are
+// not at their default (world_size > 1, float64, the options added after the first pilots).
+// Implemented in train_fields.cpp.
 std::string training_identity_json(const TrainConfig& config);
 
 // Throws std::runtime_error("checkpoint 'PATH': ...") naming the first setting whose value in

@@ -30,30 +30,31 @@
 namespace tistsl::stages {
 
 struct TrainerOptions {
+  // The defaults are TrainConfig's (trainer_options copies a validated one).
   TrainingStage stage = TrainingStage::kPretrain;
-  int64_t iters = 22;          // GRU iterations of student and teacher passes
-  double lr = 2e-4;            // one-cycle peak learning rate
-  int64_t steps = 1000;        // training steps; the cycle is steps + 100 long (IGEV)
-  double weight_decay = 1e-5;  // AdamW (IGEV)
-  double adam_eps = 1e-8;      // AdamW (IGEV)
-  double grad_clip = 1.0;      // gradient-norm clip (IGEV)
-  double momentum = 0.999;     // EMA momentum of the teacher
+  int64_t iters = TrainConfig().iters;  // GRU iterations of student and teacher passes
+  double lr = TrainConfig().lr;         // one-cycle peak learning rate
+  int64_t steps = TrainConfig().steps;  // training steps; the cycle is steps + 100 long (IGEV)
+  double weight_decay = TrainConfig().weight_decay;  // AdamW (IGEV)
+  double adam_eps = 1e-8;                            // AdamW (IGEV)
+  double grad_clip = 1.0;                            // gradient-norm clip (IGEV)
+  double momentum = TrainConfig().momentum;          // EMA momentum of the teacher
   // The temporal fusion starts at identity (zero weight on the neighbour's state) and AdamW moves
   // a weight by at most about lr per step, so a short stage cannot take it far: its parameters
   // form their own group at fusion_lr_scale * lr.
-  double fusion_lr_scale = 1.0;
-  double eps = 10.0;      // ST-CFM sharpness, 1/px
-  double tau = 1.0;       // ST-CFM threshold, px
-  bool no_video = false;  // I2V: no clip term
-  bool no_fvp = false;    // the student's clip term in IP mode
-  bool no_stcfm = false;  // V2V: W = 1 (and no BVP pass)
+  double fusion_lr_scale = TrainConfig().fusion_lr_scale;
+  double eps = TrainConfig().eps;          // ST-CFM sharpness, 1/px
+  double tau = TrainConfig().tau;          // ST-CFM threshold, px
+  bool no_video = TrainConfig().no_video;  // I2V: no clip term
+  bool no_fvp = TrainConfig().no_fvp;      // the student's clip term in IP mode
+  bool no_stcfm = TrainConfig().no_stcfm;  // V2V: W = 1 (and no BVP pass)
   // Any stage: the student also runs its clip mode on clips that end at a labelled frame
   // (TrainingBatch::keyframes) and learns from their ground truth, so that the fusion learns
   // from exact labels what the neighbour's state is worth (not in the paper; see train_config.h).
-  bool keyframe_clips = false;
+  bool keyframe_clips = TrainConfig().keyframe_clips;
   // I2V/V2V: BatchNorm3d's running statistics follow the student's batches (IGEV) instead of
   // staying at the initial weights' (TisStereo::hold_batchnorm3d_statistics; train_config.h).
-  bool update_bn_statistics = false;
+  bool update_bn_statistics = TrainConfig().update_bn_statistics;
   torch::Device device = torch::kCPU;
 };
 

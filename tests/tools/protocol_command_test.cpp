@@ -170,7 +170,8 @@ std::string tiny_synthetic(int test_frames) {
     "common": {"batch": 1, "clip": 2, "crop": "64x96", "iters": 1, "threads": 1, "log_every": 1},
     "stages": [{"name": "P", "stage": "pretrain", "steps": 1},
       {"name": "R1", "stage": "i2v", "from": "P", "steps": 1, "no_video": true},
-      {"name": "R2", "stage": "i2v", "from": "R1", "steps": 1, "keyframe_clips": true},
+      {"name": "R2", "stage": "i2v", "from": "R1", "steps": 1, "keyframe_clips": true,
+       "model": "student"},
       {"name": "R3", "stage": "i2v", "from": "P", "steps": 1, "no_fvp": true},
       {"name": "R4", "stage": "v2v", "from": "R2", "steps": 1, "no_stcfm": true},
       {"name": "R5", "stage": "v2v", "from": "R2", "steps": 1}]},
@@ -265,7 +266,7 @@ TEST(ProtocolCommand, SyntheticTableThreeRunsEndToEnd) {
   EXPECT_EQ(r2["init"], out + "/train/seed_1/R1/weights.safetensors");  // R2 from R1
   EXPECT_EQ(r2["keyframe_clips"], true);
   const nlohmann::json r5 = nlohmann::json::parse(read_text(out + "/train/seed_0/R5/train.json"));
-  EXPECT_EQ(r5["init"], out + "/train/seed_0/R2/weights.safetensors");
+  EXPECT_EQ(r5["init"], out + "/train/seed_0/R2/student.safetensors");  // R2's "model"
   EXPECT_NE(read_text(out + "/eval/R5_bidirectional.json").find("confidence_auroc"),
             std::string::npos);
   std::vector<std::string> steps;
@@ -311,7 +312,7 @@ TEST(ProtocolCommand, SyntheticDryRunPrintsTheCommittedPlan) {
   for (const char* line :
        {"data/train/seed_201: would write 24 frames of 320x256 (target domain, frame 0 labelled)",
         "data/test/seed_304: would write", "fold seed_5:", "R5 (v2v): would train 60 steps",
-        "/train/seed_5/R2/weights.safetensors, seed 5", "R5 bidirectional on seed_304"}) {
+        "/train/seed_5/R2/student.safetensors, seed 5", "R5 bidirectional on seed_304"}) {
     EXPECT_NE(run.output.find(line), std::string::npos) << line << "\n" << run.output;
   }
   EXPECT_FALSE(fs::exists(out));

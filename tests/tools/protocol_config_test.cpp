@@ -110,6 +110,8 @@ TEST(ProtocolConfig, BadTrainingStagesFailWithOneLine) {
                          "key 'training.stages[0]'");
   expect_one_line_naming(with_stages(R"({"stage": "pretrain", "steps": 3, "lr": "fast"})"),
                          "key 'training.stages[0].lr'");
+  expect_one_line_naming(with_stages(R"({"stage": "i2v", "steps": 3, "model": "teacher"})"),
+                         "key 'training.stages[0].model' must be weights or student");
   expect_one_line_naming(
       with_stages(
           R"({"stage": "pretrain", "steps": 3}, {"stage": "i2v", "steps": 3, "data": ["x"]})"),
@@ -178,6 +180,10 @@ TEST(ProtocolConfig, CommittedSyntheticConfigRunsTableThreeAtACpuBudget) {
     EXPECT_EQ(stage.train.steps, c.training.stages[1].train.steps) << stage.name;
     EXPECT_DOUBLE_EQ(stage.train.lr, i <= 3 ? 2e-4 : 5e-5) << stage.name;
     EXPECT_EQ(stage.train.keyframe_clips, i >= 2) << stage.name;
+    // The video rows: a slow teacher, and the student is the row's model (seventh pilot).
+    EXPECT_DOUBLE_EQ(stage.train.momentum, i >= 2 ? 0.999 : 0.9) << stage.name;
+    EXPECT_EQ(stage.student_model, i >= 2) << stage.name;
+    EXPECT_FALSE(stage.train.update_bn_statistics) << stage.name;
     EXPECT_EQ(stage.train.dataset, "directory") << stage.name;
   }
   EXPECT_EQ(c.inference.iters, 12);
@@ -213,7 +219,8 @@ TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
           "common": {"fusion_lr_scale": 0.1, "frame_augment": true, "momentum": 0.99,
                      "keyframe_clips": true, "full_frame_teacher": true,
                      "update_bn_statistics": true},
-          "stages": [{"stage": "i2v", "steps": 1, "fusion_lr_scale": 0.5, "seed": 7}]}})",
+          "stages": [{"stage": "i2v", "steps": 1, "fusion_lr_scale": 0.5, "seed": 7,
+                      "model": "student"}]}})",
       "ok.json");
   const stages::TrainConfig& t = c.training.stages[0].train;
   EXPECT_DOUBLE_EQ(t.fusion_lr_scale, 0.5);  // the stage's own key wins over common
@@ -223,6 +230,7 @@ TEST(ProtocolConfig, EveryTrainConfigKeyReachesTheStages) {
   EXPECT_TRUE(t.update_bn_statistics);
   EXPECT_DOUBLE_EQ(t.momentum, 0.99);
   EXPECT_EQ(t.seed, 7u);
+  EXPECT_TRUE(c.training.stages[0].student_model);
 }
 
 TEST(ProtocolConfig, ModesListStandsForOneMethodPerMode) {

@@ -7,10 +7,13 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include "pipeline/thread_budget.h"
 #include "pipeline/v2v_training_graph.h"
+#include "stages/training/train_fields.h"
 #include "stages/training/train_run.h"
 #include "stages/training/training_data.h"
 #include "tools/cli/train_launcher.h"
@@ -23,50 +26,8 @@ struct TrainArguments {
   stages::TrainConfig config;
   std::string data;  // comma-separated folders
   std::string crop = "256x320";
-  bool no_augment = false;
   int nproc = 0;  // > 0: start this many local data-parallel ranks
 };
-
-void add_ablation_flags(CLI::App* command, TrainArguments& args) {
-  stages::TrainConfig& c = args.config;
-  command->add_flag("--no-video", c.no_video,
-                    "ablation (i2v): no clip term, labelled images only (Table III row 1)");
-  command->add_flag("--no-fvp", c.no_fvp,
-                    "ablation: the student's clip term in IP mode instead of FVP (row 2)");
-  command->add_flag("--no-stcfm", c.no_stcfm, "ablation (v2v): ST-CFM weight W = 1 (row 4)");
-  command->add_option("--eps", c.eps, "ST-CFM sharpness, 1/px (Table IV)")->capture_default_str();
-  command->add_option("--tau", c.tau, "ST-CFM threshold, px (Table IV)")->capture_default_str();
-  command->add_flag("--no-augment", args.no_augment,
-                    "no IGEV augmentation: a plain random crop only");
-  command->add_flag("--frame-augment", c.frame_augment,
-                    "clips: the student's colour jitter and eraser drawn per frame, not per clip");
-  command->add_flag("--keyframe-clips", c.keyframe_clips,
-                    "also train the student's clip mode on clips ending at a labelled frame, "
-                    "against its ground truth (not in the paper)");
-  command->add_flag("--full-frame-teacher", c.full_frame_teacher,
-                    "the teacher predicts whole frames and its pseudo labels are cut to the "
-                    "student's crop (not in the paper)");
-  command->add_flag("--update-bn-statistics", c.update_bn_statistics,
-                    "i2v/v2v: let BatchNorm3d's running statistics follow the student's batches, "
-                    "as IGEV's training does (default: held at those of --init)");
-}
-
-void add_distributed_options(CLI::App* command, TrainArguments& args) {
-  stages::TrainConfig& c = args.config;
-  command->add_option("--world-size", c.world_size, "data-parallel processes training together")
-      ->capture_default_str();
-  command->add_option("--rank", c.rank, "this process, 0..world-size-1 (rank 0 writes the files)")
-      ->capture_default_str();
-  command->add_option("--dist-store", c.dist_store,
-                      "where the ranks meet: file:PATH or tcp:HOST:PORT (rank 0 serves it)");
-  command->add_option("--dist-timeout", c.dist_timeout, "s to wait for the ranks, per collective")
-      ->capture_default_str();
-  command->add_flag("--float64", c.float64,
-                    "train in float64 (slow): to check the arithmetic, e.g. that --nproc 2 "
-                    "trains as one process with the combined batch");
-  command->add_option("--nproc", args.nproc,
-                      "start this many local data-parallel ranks, each with --batch samples");
-}
 
 // --nproc: this command line again as ranks 0..nproc-1 meeting at a file store in the run
 // directory; without --threads each rank gets an equal share of the cores.
@@ -89,31 +50,6 @@ void launch_ranks(const stages::TrainConfig& config, int nproc) {
             << "\n";
 }
 
-void add_run_options(CLI::App* command, stages::TrainConfig& c) {
-  command->add_option("--seed", c.seed, "data order, augmentation and initialisation seed")
-      ->capture_default_str();
-  command->add_option("--threads", c.threads, "LibTorch threads (0 = all cores)")
-      ->capture_default_str();
-  command->add_option("--device", c.device, "cpu | cuda | cuda:N")->capture_default_str();
-  command->add_flag("--resume", c.resume, "continue the run in --out from its checkpoint");
-  command->add_option("--checkpoint-every", c.checkpoint_every, "steps between checkpoints")
-      ->capture_default_str();
-  command
-      ->add_option("--stop-after", c.stop_after,
-                   "stop after this many steps of the schedule (0 = --steps); resume later")
-      ->capture_default_str();
-  command->add_option("--log-every", c.log_every, "steps between progress lines")
-      ->capture_default_str();
-  command
-      ->add_option("--engine", c.engine,
-                   "v2v step loop: graph (teacher FVP and BVP in parallel) | sequential")
-      ->capture_default_str();
-  command
-      ->add_option("--clips-in-flight", c.clips_in_flight,
-                   "graph engine: clips drawn ahead of the step that finishes")
-      ->capture_default_str();
-}
-
 // The graph for v2v unless --engine sequential; the sequential loop for the other stages.
 stages::StepLoop step_loop(const stages::TrainConfig& config, int threads) {
   if (config.stage != "v2v" || config.engine == "sequential") return stages::run_sequential_steps;
@@ -124,6 +60,38 @@ stages::StepLoop step_loop(const stages::TrainConfig& config, int threads) {
 }
 
 }  // namespace
+
+// Each default is shown where it is a value rather than "decided elsewhere" (-1, empty).
+void add_train_field_flags(CLI::App* command, stages::TrainConfig& c) {
+  for (const stages::TrainField& field : stages::train_fields()) {
+    if (!field.flag) continue;
+    const std::string name = stages::flag_name(field);
+    CLI::Option* option = std::visit(
+        [&](auto member) -> CLI::Option* {
+          auto& value = c.*member;
+          using T = std::decay_t<decltype(value)>;
+          if constexpr (std::is_same_v<T, bool>) {
+            if (field.negated) {
+              return command->add_flag_callback(
+                  name, [&value] { value = false; }, field.help);
+            }
+            return command->add_flag(name, value, field.help);
+          } else {
+            CLI::Option* o = command->add_option(name, value, field.help);
+            if constexpr (std::is_same_v<T, std::string>) {
+              if (!value.empty()) o->capture_default_str();
+            } else if constexpr (std::is_same_v<T, double>) {
+              if (value != -1) o->capture_default_str();
+            } else {
+              o->capture_default_str();
+            }
+            return o;
+          }
+        },
+        field.member);
+    if (field.required) option->required()->default_str("");
+  }
+}
 
 void run_train(const stages::TrainConfig& config) {
   stages::validate(config);
@@ -147,47 +115,18 @@ void add_train_command(CLI::App& app) {
   stages::TrainConfig& c = args->config;
   CLI::App* command = app.add_subcommand(
       "train", "train the network: supervised pretraining, then the I2V and V2V stages");
-  command->add_option("--stage", c.stage, "pretrain | i2v | v2v")->required();
+  add_train_field_flags(command, c);
   command->add_option("--data", args->data, "training folders, comma-separated")->required();
+  command->add_option("--crop", args->crop, "training crop HxW, px, multiples of 32")
+      ->capture_default_str();
+  command->add_option("--nproc", args->nproc,
+                      "start this many local data-parallel ranks, each with --batch samples");
+  command->get_option("--init")->check(CLI::ExistingFile);
   std::string kinds;
   for (const std::string& kind : stages::training_data_kinds()) {
     kinds += (kinds.empty() ? "" : "|") + kind;
   }
-  command->add_option("--dataset", c.dataset, "kind of the folders: " + kinds)
-      ->capture_default_str();
-  command->add_option("--out", c.out, "run directory")->required();
-  command->add_option("--init", c.init, "initial weights (safetensors) of student and teacher")
-      ->check(CLI::ExistingFile);
-  command->add_option("--preset", c.preset,
-                      "architecture (official|small); default: that of --init, else official");
-  command->add_option("--steps", c.steps, "optimizer steps")->capture_default_str();
-  command->add_option("--batch", c.batch, "labelled pairs and clips per step")
-      ->capture_default_str();
-  command->add_option("--clip", c.clip, "frames per clip")->capture_default_str();
-  command->add_option("--crop", args->crop, "training crop HxW, px, multiples of 32")
-      ->capture_default_str();
-  command->add_option("--iters", c.iters, "GRU iterations in training")->capture_default_str();
-  command->add_option("--lr", c.lr, "one-cycle peak learning rate")->capture_default_str();
-  command->add_option("--momentum", c.momentum, "teacher EMA momentum")->capture_default_str();
-  command->add_option("--weight-decay", c.weight_decay, "AdamW weight decay")
-      ->capture_default_str();
-  command
-      ->add_option("--fusion-lr-scale", c.fusion_lr_scale,
-                   "learning rate of the temporal fusion, times --lr (it starts at identity)")
-      ->capture_default_str();
-  command->add_option("--warm-start", c.warm_start,
-                      "FVP/BVP: share of the neighbour's final disparity in each frame's starting "
-                      "disparity, 0..1 (not in the paper; default: that of --init, else 0)");
-  command->add_option("--temporal-filter", c.temporal_filter,
-                      "FVP/BVP: weight of the neighbour's filtered output in each frame's output "
-                      "where the two agree, 0..1 (not in the paper; default: that of --init, "
-                      "else 0)");
-  command->add_option("--temporal-filter-px", c.temporal_filter_px,
-                      "FVP/BVP: the difference, px, at which the temporal filter's weight falls "
-                      "to exp(-1/2) of --temporal-filter (default: that of --init, else 1)");
-  add_ablation_flags(command, *args);
-  add_run_options(command, c);
-  add_distributed_options(command, *args);
+  command->get_option("--dataset")->description("kind of the folders: " + kinds);
   command->callback([args] {
     stages::TrainConfig config = args->config;
     config.data.clear();
@@ -198,7 +137,6 @@ void add_train_command(CLI::App& app) {
       begin = comma + 1;
     }
     stages::parse_crop(args->crop, config);
-    config.augment = !args->no_augment;
     if (args->nproc > 0) {
       launch_ranks(config, args->nproc);
     } else {

@@ -16,14 +16,14 @@
 //   plugins              stage plugins (.so) loaded before the methods are resolved
 //   synthetic            the generated data of protocol synthetic (synthetic_config.h)
 //   training             {init, preset, seeds, common: {TrainConfig keys}, stages: [{name,
-//                        from, stage, steps, data, dataset, and any common key}]}; TrainConfig
-//                        keys: warm_start, temporal_filter, temporal_filter_px, batch, clip,
-//                        crop ("HxW"), iters, lr, weight_decay, momentum, fusion_lr_scale, eps,
-//                        tau, no_video, no_fvp, no_stcfm, augment, frame_augment,
-//                        keyframe_clips, full_frame_teacher, update_bn_statistics, seed,
-//                        threads, device, checkpoint_every, log_every. `seeds` (synthetic only): one fold per
-//                        training seed, each setting TrainConfig::seed of the stages trained per
-//                        fold
+//                        from, stage, steps, data, dataset, model, and any common key}]};
+//                        TrainConfig keys: "crop" ("HxW") and each row of
+//                        stages::train_fields() with protocol = true (train_fields.h: batch,
+//                        clip, iters, lr, momentum, ...). `model`: "weights" (default: the
+//                        run's weights.safetensors, the teacher of I2V/V2V) or "student"
+//                        (student.safetensors), what methods and later stages use. `seeds`
+//                        (synthetic only): one fold per training seed, each setting
+//                        TrainConfig::seed of the stages trained per fold
 //   weights              {"<fold>" | "all": {"<stage name>": "file.safetensors"}}: given
 //                        weights, no training ("all": every fold)
 //   inference            {iters, precision, device, threads, window, eps, tau}
@@ -53,6 +53,10 @@ struct ProtocolStage {
   stages::TrainConfig train;
   bool shared = false;  // trained once for all folds: `data` given (or, synthetic, a pretrain
                         // stage, which trains on the source videos); `from` must be shared too
+  // The model the stage hands on: its student instead of weights.safetensors (the teacher where
+  // there is one). With a slow teacher (momentum 0.999) the teacher of a short stage hardly
+  // leaves its start (data/weights/README.md, "Seventh pilot").
+  bool student_model = false;
 };
 
 struct ProtocolTraining {

@@ -22,17 +22,19 @@ std::string label(const ProtocolStage& stage) {
   return stage.name == stage.train.stage ? stage.name : stage.name + " (" + stage.train.stage + ")";
 }
 
-// Trains (or reuses) one stage; returns its weights file.
+// Trains (or reuses) one stage; returns the file of the model it hands on (ProtocolStage::
+// student_model). weights.safetensors, written last, marks a finished run.
 std::string train_stage(const ProtocolConfig& c, const ProtocolStage& stage,
                         const ProtocolFold& fold, const std::string& init, bool dry_run,
                         ProtocolTimings& timings, std::ostream& log) {
   const std::string folder = stage.shared ? "shared" : fold.name;
   const fs::path dir = fs::path(c.out) / "train" / folder / stage.name;
   const std::string weights = (dir / "weights.safetensors").string();
+  const std::string model = stage.student_model ? (dir / "student.safetensors").string() : weights;
   const bool resume = fs::exists(dir / "checkpoint.safetensors");
   if (fs::exists(weights)) {
-    log << "  " << label(stage) << ": reusing " << weights << "\n";
-    return weights;
+    log << "  " << label(stage) << ": reusing " << model << "\n";
+    return model;
   }
   stages::TrainConfig config = stage.train;
   if (!stage.shared && fold.seed) config.seed = *fold.seed;
@@ -40,7 +42,7 @@ std::string train_stage(const ProtocolConfig& c, const ProtocolStage& stage,
       << stage.train.steps << " steps into " << dir.string() << (resume ? " (resuming)" : "")
       << (init.empty() ? ", random initialisation" : ", from " + init)
       << (fold.seed && !stage.shared ? ", seed " + std::to_string(config.seed) : "") << "\n";
-  if (dry_run) return weights;
+  if (dry_run) return model;
   config.out = dir.string();
   config.init = init;
   if (init.empty() && !c.training.preset.empty()) config.preset = c.training.preset;
@@ -52,7 +54,7 @@ std::string train_stage(const ProtocolConfig& c, const ProtocolStage& stage,
     throw std::runtime_error("training '" + dir.string() + "': ended without weights.safetensors");
   }
   timings.record("train/" + folder + "/" + stage.name, clock.seconds());
-  return weights;
+  return model;
 }
 
 }  // namespace

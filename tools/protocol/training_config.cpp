@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <set>
 #include <stdexcept>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
+#include "stages/training/train_fields.h"
 #include "stages/training/training_data.h"
 
 namespace tistsl::tools {
@@ -13,58 +16,16 @@ namespace {
 
 using Reader = ConfigReader;
 
-// The TrainConfig keys a protocol's training config may set.
-// clang-format off
-const std::set<std::string> kTrainKeys = {
-    "batch",     "clip",         "crop",          "iters",
-    "lr",        "weight_decay", "momentum",      "fusion_lr_scale",
-    "eps",       "tau",          "no_video",      "no_fvp",
-    "no_stcfm",  "augment",      "frame_augment", "keyframe_clips",
-    "seed",      "threads",      "device",        "checkpoint_every",
-    "log_every", "warm_start",   "temporal_filter", "temporal_filter_px",
-    "full_frame_teacher", "update_bn_statistics"};
-// clang-format on
-
-void read_train_keys(const Reader& r, stages::TrainConfig& c) {
-  r.get("warm_start", c.warm_start);
-  r.get("temporal_filter", c.temporal_filter);
-  r.get("temporal_filter_px", c.temporal_filter_px);
-  r.get_int("batch", c.batch, 1);
-  r.get_int("clip", c.clip, 1);
-  if (r.has("crop")) {
-    std::string crop;
-    r.get("crop", crop);
-    try {
-      stages::parse_crop(crop, c);
-    } catch (const std::invalid_argument& error) {
-      r.fail("crop", std::string("is bad: ") + error.what());
-    }
+// The generic keys (rows of stages::train_fields() with protocol = true) and "crop".
+std::set<std::string> train_keys() {
+  std::set<std::string> keys = {"crop"};
+  for (const stages::TrainField& field : stages::train_fields()) {
+    if (field.protocol) keys.insert(field.key);
   }
-  r.get_int("iters", c.iters, 1);
-  r.get("lr", c.lr);
-  r.get("weight_decay", c.weight_decay);
-  r.get("momentum", c.momentum);
-  r.get("fusion_lr_scale", c.fusion_lr_scale);
-  r.get("eps", c.eps);
-  r.get("tau", c.tau);
-  r.get("no_video", c.no_video);
-  r.get("no_fvp", c.no_fvp);
-  r.get("no_stcfm", c.no_stcfm);
-  r.get("augment", c.augment);
-  r.get("frame_augment", c.frame_augment);
-  r.get("keyframe_clips", c.keyframe_clips);
-  r.get("full_frame_teacher", c.full_frame_teacher);
-  r.get("update_bn_statistics", c.update_bn_statistics);
-  int64_t seed = static_cast<int64_t>(c.seed);
-  r.get_int("seed", seed, 0);
-  c.seed = static_cast<uint64_t>(seed);
-  r.get_int("threads", c.threads, 0);
-  r.get("device", c.device);
-  r.get_int("checkpoint_every", c.checkpoint_every, 1);
-  r.get_int("log_every", c.log_every, 1);
+  return keys;
 }
 
-// The stage's kind, steps and data keys; TrainConfig's own keys follow in read_stage.
+// The stage's kind, steps, data and model keys; TrainConfig's own keys follow in read_stage.
 void read_stage_identity(const Reader& r, const std::string& default_dataset,
                          ProtocolStage& stage) {
   if (!r.has("stage")) r.fail("stage", "is required (pretrain | i2v | v2v)");
@@ -84,6 +45,12 @@ void read_stage_identity(const Reader& r, const std::string& default_dataset,
   r.get("data", stage.train.data);
   stage.train.dataset = default_dataset;
   r.get("dataset", stage.train.dataset);
+  std::string model = "weights";
+  r.get("model", model);
+  if (model != "weights" && model != "student") {
+    r.fail("model", "must be weights or student, got '" + model + "'");
+  }
+  stage.student_model = model == "student";
   const std::vector<std::string> kinds = stages::training_data_kinds();
   if (std::find(kinds.begin(), kinds.end(), stage.train.dataset) == kinds.end()) {
     r.fail("dataset", "names no training data kind, got '" + stage.train.dataset + "'");
@@ -92,8 +59,8 @@ void read_stage_identity(const Reader& r, const std::string& default_dataset,
 
 ProtocolStage read_stage(const Reader& r, const stages::TrainConfig& common,
                          const std::string& protocol) {
-  std::set<std::string> keys = kTrainKeys;
-  keys.insert({"name", "from", "stage", "steps", "data", "dataset"});
+  std::set<std::string> keys = train_keys();
+  keys.insert({"name", "from", "stage", "steps", "data", "dataset", "model"});
   r.only(keys);
   ProtocolStage stage;
   stage.train = common;
@@ -136,6 +103,32 @@ void link_stage(const Reader& r, const std::vector<ProtocolStage>& before, Proto
 
 }  // namespace
 
+void read_train_keys(const Reader& r, stages::TrainConfig& c) {
+  for (const stages::TrainField& field : stages::train_fields()) {
+    if (!field.protocol) continue;
+    std::visit(
+        [&](auto member) {
+          auto& value = c.*member;
+          using T = std::decay_t<decltype(value)>;
+          if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+            r.get_int(field.key, value, field.min);
+          } else {
+            r.get(field.key, value);
+          }
+        },
+        field.member);
+  }
+  if (r.has("crop")) {
+    std::string crop;
+    r.get("crop", crop);
+    try {
+      stages::parse_crop(crop, c);
+    } catch (const std::invalid_argument& error) {
+      r.fail("crop", std::string("is bad: ") + error.what());
+    }
+  }
+}
+
 ProtocolTraining read_training(const Reader& r, const std::string& protocol) {
   r.only({"init", "preset", "seeds", "common", "stages"});
   ProtocolTraining training;
@@ -145,7 +138,7 @@ ProtocolTraining read_training(const Reader& r, const std::string& protocol) {
   stages::TrainConfig common;
   if (r.has("common")) {
     const Reader c = r.object("common");
-    c.only(kTrainKeys);
+    c.only(train_keys());
     read_train_keys(c, common);
   }
   for (std::size_t i = 0; i < r.list_size("stages"); ++i) {

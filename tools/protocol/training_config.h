@@ -16,4 +16,9 @@ namespace tistsl::tools {
 // its pretrain stages are shared (they train on the source videos).
 ProtocolTraining read_training(const ConfigReader& r, const std::string& protocol);
 
+// Reads the generic TrainConfig keys of one object into `config`: each row of
+// stages::train_fields() with protocol = true (integers with the row's lower bound) and "crop"
+// ("HxW"). Absent keys leave `config` as it is; no other rule is checked here.
+void read_train_keys(const ConfigReader& r, stages::TrainConfig& config);
+
 }  // namespace tistsl::tools

@@ -78,25 +78,35 @@ double auroc(const std::vector<double>& scores, const std::vector<bool>& positiv
   return auroc_of_histograms(bin_positives, bin_negatives);
 }
 
+namespace {
+
+// One entry per statistic, in the order of confidence_keys(), as kMetrics in disparity_metrics.cpp.
+struct ConfidenceEntry {
+  const char* key;
+  double ConfidenceValues::*field;
+};
+constexpr std::array<ConfidenceEntry, 4> kConfidenceStatistics = {
+    {{"confidence_auroc", &ConfidenceValues::auroc},
+     {"confidence_mean", &ConfidenceValues::mean},
+     {"confidence_low_pct", &ConfidenceValues::low_pct},
+     {"error_gt1px_pct", &ConfidenceValues::error_pct}}};
+
+}  // namespace
+
 const std::array<const char*, 4>& confidence_keys() {
-  static const std::array<const char*, 4> keys = {"confidence_auroc", "confidence_mean",
-                                                  "confidence_low_pct", "error_gt1px_pct"};
+  static const std::array<const char*, 4> keys = [] {
+    std::array<const char*, 4> names{};
+    for (std::size_t i = 0; i < names.size(); ++i) names[i] = kConfidenceStatistics[i].key;
+    return names;
+  }();
   return keys;
 }
 
 double& confidence_value(ConfidenceValues& values, std::size_t key) {
-  switch (key) {
-    case 0:
-      return values.auroc;
-    case 1:
-      return values.mean;
-    case 2:
-      return values.low_pct;
-    case 3:
-      return values.error_pct;
-    default:
-      throw std::out_of_range("confidence key " + std::to_string(key) + " is not in 0..3");
+  if (key >= kConfidenceStatistics.size()) {
+    throw std::out_of_range("confidence key " + std::to_string(key) + " is not in 0..3");
   }
+  return values.*kConfidenceStatistics[key].field;
 }
 
 double confidence_value(const ConfidenceValues& values, std::size_t key) {

@@ -75,29 +75,38 @@ void require_pair_inputs(const cv::Mat& prediction_prev, const cv::Mat& ground_t
 
 }  // namespace
 
+namespace {
+
+// One entry per metric, in the order of metric_keys(): its key in JSON, CSV and reports, and its
+// field. A new metric is a field of MetricValues, its computation here and one entry.
+struct MetricEntry {
+  const char* key;
+  double MetricValues::*field;
+};
+constexpr std::array<MetricEntry, 6> kMetrics = {
+    {{"EPE_px", &MetricValues::epe_px},
+     {"bad3_pct", &MetricValues::bad3_pct},
+     {"TEPE_px", &MetricValues::tepe_px},
+     {"TEPE_bad3_pct", &MetricValues::tepe_bad3_pct},
+     {"TEPE_r", &MetricValues::tepe_r},
+     {"TEPE_r_bad100_pct", &MetricValues::tepe_r_bad100_pct}}};
+
+}  // namespace
+
 const std::array<const char*, 6>& metric_keys() {
-  static const std::array<const char*, 6> keys = {"EPE_px",        "bad3_pct", "TEPE_px",
-                                                  "TEPE_bad3_pct", "TEPE_r",   "TEPE_r_bad100_pct"};
+  static const std::array<const char*, 6> keys = [] {
+    std::array<const char*, 6> names{};
+    for (std::size_t i = 0; i < kMetrics.size(); ++i) names[i] = kMetrics[i].key;
+    return names;
+  }();
   return keys;
 }
 
 double& metric_value(MetricValues& values, std::size_t key) {
-  switch (key) {
-    case 0:
-      return values.epe_px;
-    case 1:
-      return values.bad3_pct;
-    case 2:
-      return values.tepe_px;
-    case 3:
-      return values.tepe_bad3_pct;
-    case 4:
-      return values.tepe_r;
-    case 5:
-      return values.tepe_r_bad100_pct;
-    default:
-      throw std::out_of_range("metric key " + std::to_string(key) + " is not in 0..5");
+  if (key >= kMetrics.size()) {
+    throw std::out_of_range("metric key " + std::to_string(key) + " is not in 0..5");
   }
+  return values.*kMetrics[key].field;
 }
 
 double metric_value(const MetricValues& values, std::size_t key) {

@@ -32,6 +32,57 @@ void validate(const InferenceStages& stages, const GraphOptions& options) {
   }
 }
 
+// The common start of both graphs: the source reads one frame at a time (decoders are
+// stateful), the limiter bounds the frames in flight, the transforms run as they allow.
+struct FrameInputs {
+  flow::input_node<FramePtr> read;
+  flow::limiter_node<FramePtr> limit;
+  flow::function_node<FramePtr, FramePtr> transform;
+
+  FrameInputs(flow::graph& graph, GraphRunner& run, const GraphOptions& options)
+      : read(graph, [&run](tbb::flow_control& c) { return run.read(c); }),
+        limit(graph, options.max_in_flight),
+        transform(graph, run.transform_concurrency(),
+                  [&run](const FramePtr& f) { return run.transform(f); }) {
+    flow::make_edge(read, limit);
+    flow::make_edge(limit, transform);
+  }
+};
+
+// The common end: post-processes in frame order, the per-frame writers (distinct files: any
+// number at once), then the ordered sinks (video, progress), one frame at a time, whose end frees
+// a place at the limiter.
+struct FrameOutputs {
+  flow::sequencer_node<FramePtr> order_for_post;
+  flow::function_node<FramePtr, FramePtr> post;
+  flow::function_node<FramePtr, FramePtr> write;
+  flow::sequencer_node<FramePtr> order_for_sinks;
+  flow::function_node<FramePtr, flow::continue_msg> done;
+
+  FrameOutputs(flow::graph& graph, GraphRunner& run, flow::limiter_node<FramePtr>& limit)
+      : order_for_post(graph, &detail::position_of),
+        post(graph, run.post_concurrency(), [&run](const FramePtr& f) { return run.post(f); }),
+        write(graph, flow::unlimited, [&run](const FramePtr& f) { return run.write(f); }),
+        order_for_sinks(graph, &detail::position_of),
+        done(graph, flow::serial, [&run](const FramePtr& f) {
+          run.finish_frame(f);
+          return flow::continue_msg();
+        }) {
+    flow::make_edge(order_for_post, post);
+    flow::make_edge(post, write);
+    flow::make_edge(write, order_for_sinks);
+    flow::make_edge(order_for_sinks, done);
+    flow::make_edge(done, limit.decrementer());
+  }
+};
+
+RunReport run_graph(GraphRunner& run, flow::graph& graph, FrameInputs& in) {
+  run.begin();
+  in.read.activate();
+  run.wait(graph);
+  return run.complete();
+}
+
 }  // namespace
 
 RunReport run_online(stages::StereoSequence& source, InferenceStages& stages,
@@ -41,44 +92,16 @@ RunReport run_online(stages::StereoSequence& source, InferenceStages& stages,
   GraphRunner run(source, stages, options, context);
   flow::graph graph(context);
 
-  // The source reads one frame at a time (decoders are stateful).
-  flow::input_node<FramePtr> read(graph, [&](tbb::flow_control& c) { return run.read(c); });
-  flow::limiter_node<FramePtr> limit(graph, options.max_in_flight);
-  flow::function_node<FramePtr, FramePtr> transform(
-      graph, run.transform_concurrency(), [&](const FramePtr& f) { return run.transform(f); });
+  FrameInputs in(graph, run, options);
   flow::sequencer_node<FramePtr> order_for_match(graph, &detail::position_of);
   // Serial for a temporal matcher (it carries the state of the frame before) or one model.
   flow::function_node<FramePtr, FramePtr> match(graph, run.matcher_concurrency(),
                                                 [&](const FramePtr& f) { return run.match(f); });
-  flow::sequencer_node<FramePtr> order_for_post(graph, &detail::position_of);
-  flow::function_node<FramePtr, FramePtr> post(graph, run.post_concurrency(),
-                                               [&](const FramePtr& f) { return run.post(f); });
-  // Per-frame writers touch distinct files: any number at once.
-  flow::function_node<FramePtr, FramePtr> write(graph, flow::unlimited,
-                                                [&](const FramePtr& f) { return run.write(f); });
-  flow::sequencer_node<FramePtr> order_for_sinks(graph, &detail::position_of);
-  // Ordered sinks (video, progress) take one frame at a time, in frame order.
-  flow::function_node<FramePtr, flow::continue_msg> done(graph, flow::serial,
-                                                         [&](const FramePtr& f) {
-                                                           run.finish_frame(f);
-                                                           return flow::continue_msg();
-                                                         });
-
-  flow::make_edge(read, limit);
-  flow::make_edge(limit, transform);
-  flow::make_edge(transform, order_for_match);
+  FrameOutputs outputs(graph, run, in.limit);
+  flow::make_edge(in.transform, order_for_match);
   flow::make_edge(order_for_match, match);
-  flow::make_edge(match, order_for_post);
-  flow::make_edge(order_for_post, post);
-  flow::make_edge(post, write);
-  flow::make_edge(write, order_for_sinks);
-  flow::make_edge(order_for_sinks, done);
-  flow::make_edge(done, limit.decrementer());
-
-  run.begin();
-  read.activate();
-  run.wait(graph);
-  return run.complete();
+  flow::make_edge(match, outputs.order_for_post);
+  return run_graph(run, graph, in);
 }
 
 RunReport run_bidirectional(stages::StereoSequence& source, InferenceStages& stages,
@@ -101,10 +124,7 @@ RunReport run_bidirectional(stages::StereoSequence& source, InferenceStages& sta
   GraphRunner run(source, stages, options, context);
   flow::graph graph(context);
 
-  flow::input_node<FramePtr> read(graph, [&](tbb::flow_control& c) { return run.read(c); });
-  flow::limiter_node<FramePtr> limit(graph, options.max_in_flight);
-  flow::function_node<FramePtr, FramePtr> transform(
-      graph, run.transform_concurrency(), [&](const FramePtr& f) { return run.transform(f); });
+  FrameInputs in(graph, run, options);
   flow::sequencer_node<FramePtr> order_for_window(graph, &detail::position_of);
   // Collects consecutive frames: one at a time, in order.
   Windows window(graph, flow::serial, [&](const FramePtr& f, Windows::output_ports_type& out) {
@@ -121,40 +141,16 @@ RunReport run_bidirectional(stages::StereoSequence& source, InferenceStages& sta
     for (const FramePtr& f : run.st_cfm(std::get<0>(p), std::get<1>(p)))
       std::get<0>(out).try_put(f);
   });
-  flow::sequencer_node<FramePtr> order_for_post(graph, &detail::position_of);
-  flow::function_node<FramePtr, FramePtr> post(graph, run.post_concurrency(),
-                                               [&](const FramePtr& f) { return run.post(f); });
-  // Per-frame writers touch distinct files: any number at once.
-  flow::function_node<FramePtr, FramePtr> write(graph, flow::unlimited,
-                                                [&](const FramePtr& f) { return run.write(f); });
-  flow::sequencer_node<FramePtr> order_for_sinks(graph, &detail::position_of);
-  // Ordered sinks (video, progress) take one frame at a time, in frame order.
-  flow::function_node<FramePtr, flow::continue_msg> done(graph, flow::serial,
-                                                         [&](const FramePtr& f) {
-                                                           run.finish_frame(f);
-                                                           return flow::continue_msg();
-                                                         });
-
-  flow::make_edge(read, limit);
-  flow::make_edge(limit, transform);
-  flow::make_edge(transform, order_for_window);
+  FrameOutputs outputs(graph, run, in.limit);
+  flow::make_edge(in.transform, order_for_window);
   flow::make_edge(order_for_window, window);
   flow::make_edge(flow::output_port<0>(window), forward);
   flow::make_edge(flow::output_port<0>(window), backward);
   flow::make_edge(forward, flow::input_port<0>(join));
   flow::make_edge(backward, flow::input_port<1>(join));
   flow::make_edge(join, st_cfm);
-  flow::make_edge(flow::output_port<0>(st_cfm), order_for_post);
-  flow::make_edge(order_for_post, post);
-  flow::make_edge(post, write);
-  flow::make_edge(write, order_for_sinks);
-  flow::make_edge(order_for_sinks, done);
-  flow::make_edge(done, limit.decrementer());
-
-  run.begin();
-  read.activate();
-  run.wait(graph);
-  return run.complete();
+  flow::make_edge(flow::output_port<0>(st_cfm), outputs.order_for_post);
+  return run_graph(run, graph, in);
 }
 
 }  // namespace tistsl::pipeline

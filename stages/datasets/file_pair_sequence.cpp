@@ -5,14 +5,11 @@
 #include <stdexcept>
 
 #include "stages/io/image_file.h"
+#include "stages/io/size_text.h"
 
 namespace tistsl::stages {
 
 namespace {
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 // NaN, inf and non-positive values are unknown: 0 (ARCHITECTURE.md section 2).
 void clean_ground_truth(cv::Mat& disparity) {

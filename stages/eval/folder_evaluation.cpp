@@ -6,16 +6,13 @@
 
 #include "stages/eval/eval_inputs.h"
 #include "stages/io/flo.h"
+#include "stages/io/size_text.h"
 
 namespace tistsl::stages {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string size_text(const cv::Mat& map) {
-  return std::to_string(map.cols) + "x" + std::to_string(map.rows);
-}
 
 std::string names_of(const std::vector<FileSequence>& sequences) {
   std::string names;

@@ -6,13 +6,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "stages/io/size_text.h"
+
 namespace tistsl::stages {
 
 namespace {
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 std::string name_of(const StereoCalibration& calibration) {
   return calibration.source.empty() ? std::string("<in memory>") : calibration.source;

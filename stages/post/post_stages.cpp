@@ -7,6 +7,7 @@
 
 #include "stages/geometry/depth.h"
 #include "stages/io/disparity_color.h"
+#include "stages/io/size_text.h"
 
 namespace tistsl::stages {
 
@@ -51,10 +52,6 @@ class VisualisationStage : public PostProcessStage {
   VisualisationOptions options_;
   std::optional<std::pair<float, float>> range_;
 };
-
-std::string size_text(const cv::Mat& m) {
-  return std::to_string(m.cols) + "x" + std::to_string(m.rows);
-}
 
 }  // namespace
 

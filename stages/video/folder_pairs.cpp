@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "stages/io/image_file.h"
+#include "stages/io/size_text.h"
 #include "stages/video/image_sequence.h"
 #include "stages/video/pair_source.h"
 
@@ -12,10 +13,6 @@ namespace tistsl::stages {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 class FolderPairs : public PairSource {
  public:

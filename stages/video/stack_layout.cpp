@@ -2,15 +2,9 @@
 
 #include <stdexcept>
 
+#include "stages/io/size_text.h"
+
 namespace tistsl::stages {
-
-namespace {
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
-
-}  // namespace
 
 StackLayout parse_stack_layout(const std::string& text) {
   if (text == "top-bottom") return StackLayout::kTopBottom;

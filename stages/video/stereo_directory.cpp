@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "stages/io/size_text.h"
 #include "stages/video/ground_truth.h"
 #include "stages/video/image_sequence.h"
 #include "stages/video/pair_source.h"
@@ -16,10 +17,6 @@ namespace tistsl::stages {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 [[noreturn]] void fail(const std::string& directory, const std::string& rule) {
   throw std::runtime_error("video directory '" + directory + "': " + rule);

@@ -1,16 +1,13 @@
 // open_video_pair of pair_source.h: case (b) of stereo_directory.h, two videos.
 #include <stdexcept>
 
+#include "stages/io/size_text.h"
 #include "stages/video/pair_source.h"
 #include "stages/video/video_sequence.h"
 
 namespace tistsl::stages {
 
 namespace {
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 class VideoPairs : public PairSource {
  public:

@@ -7,14 +7,11 @@
 #include <stdexcept>
 
 #include "stages/io/image_file.h"
+#include "stages/io/size_text.h"
 
 namespace tistsl::stages {
 
 namespace {
-
-std::string size_text(cv::Size size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
 
 [[noreturn]] void fail(const std::string& path, const std::string& rule) {
   throw std::runtime_error("video '" + path + "': " + rule);

@@ -1,7 +1,6 @@
 #include "stages/post/writers.h"
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <opencv2/videoio.hpp>
 #include <stdexcept>
@@ -11,6 +10,7 @@
 #include "stages/io/disparity_color.h"
 #include "stages/io/pfm.h"
 #include "stages/io/png16.h"
+#include "stages/video/video_sequence.h"
 
 namespace tistsl::stages {
 
@@ -124,10 +124,7 @@ class VideoWriter : public SinkStage {
 }  // namespace
 
 std::string output_name(const StereoFrame& frame) {
-  if (!frame.name.empty()) return frame.name;
-  char name[32];
-  std::snprintf(name, sizeof(name), "frame_%06zu", frame.index);
-  return name;
+  return frame.name.empty() ? video_frame_name(frame.index) : frame.name;
 }
 
 std::unique_ptr<SinkStage> create_disparity_writer(const std::string& out_dir, bool png16) {

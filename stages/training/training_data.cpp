@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -14,6 +13,7 @@
 #include "stages/video/ground_truth.h"
 #include "stages/video/image_sequence.h"
 #include "stages/video/stereo_directory.h"
+#include "stages/video/video_sequence.h"
 
 namespace tistsl::stages {
 
@@ -32,11 +32,7 @@ std::vector<std::string> directory_frame_names(const std::string& root, std::siz
     }
     return names;
   }
-  char name[32];
-  for (std::size_t i = 0; i < count; ++i) {
-    std::snprintf(name, sizeof(name), "frame_%06zu", i);
-    names.emplace_back(name);
-  }
+  for (std::size_t i = 0; i < count; ++i) names.push_back(video_frame_name(i));
   return names;
 }
 

@@ -189,6 +189,7 @@ TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
       << network.output;
   const nlohmann::json tis = read_json(out + "/tis/run.json");
   EXPECT_EQ(tis["matcher"]["name"], "tis") << tis.dump();
+  EXPECT_EQ(tis["matcher"]["iters"], 6) << tis.dump();  // FVP's default (default_iters)
   // --precision auto (the default) says what it chose and why, in the header and in run.json.
   const bool bf16 = tis["matcher"]["precision"] == "bf16";
   EXPECT_EQ(tis["matcher"]["precision_reason"],

@@ -142,7 +142,7 @@ void add_bench_model_command(CLI::App& bench) {
   command->add_option("--height", o->height, "input height (multiple of 32)")
       ->capture_default_str();
   command->add_option("--width", o->width, "input width (multiple of 32)")->capture_default_str();
-  add_iters_option(command, o->iters);
+  add_iters_option(command, o->iters, std::to_string(o->iters));
   add_mode_option(command, o->mode,
                   {stages::InferenceMode::kImage, stages::InferenceMode::kForward},
                   " (fvp: a stream)");

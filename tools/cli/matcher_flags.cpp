@@ -40,7 +40,7 @@ void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
       ->default_str(stages::precision_choice_name(precision));
 }
 
-void add_iters_option(CLI::App* c, int64_t& iters) {
+void add_iters_option(CLI::App* c, int64_t& iters, const std::string& default_text) {
   c->add_option_function<int64_t>(
        "--iters",
        [&iters](int64_t value) {
@@ -50,7 +50,7 @@ void add_iters_option(CLI::App* c, int64_t& iters) {
          iters = value;
        },
        "GRU iterations")
-      ->default_str(std::to_string(iters));
+      ->default_str(default_text);
 }
 
 void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& choices) {
@@ -67,7 +67,7 @@ void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& c
       ->excludes(weights);
   c->add_option("--preset", f.preset, "tis architecture (official|small); default: from weights");
   add_mode_option(c, f.mode, choices.modes, choices.modes_reason);
-  add_iters_option(c, f.iters);
+  add_iters_option(c, f.iters, "12; 6 with --mode fvp");
   add_precision_option(c, f.precision);
   c->add_option("--device", f.device, "cpu | cuda | cuda:N")->capture_default_str();
   c->add_option("--temporal-filter", f.temporal_filter,
@@ -81,7 +81,12 @@ std::string embedded_weights_path() {
   return std::string(TISTSL_SOURCE_DIR) + "/data/weights/tistsl_small_synthetic_int8.safetensors";
 }
 
+int64_t default_iters(stages::InferenceMode mode) {
+  return mode == stages::InferenceMode::kForward ? 6 : 12;
+}
+
 MatcherFlags resolve_matcher_flags(MatcherFlags f) {
+  if (f.iters == 0) f.iters = default_iters(f.mode);
   std::error_code error;
   if ((f.matcher == "auto" || f.matcher == "tis") && f.weights.empty() && !f.random_weights &&
       std::filesystem::exists(embedded_weights_path(), error)) {

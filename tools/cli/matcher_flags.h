@@ -19,7 +19,7 @@ struct MatcherFlags {
   bool random_weights = false;   // tis with seeded random weights (smoke runs)
   std::string preset;            // tis architecture; default: read from the weights
   stages::InferenceMode mode = stages::InferenceMode::kForward;  // as the command allows
-  int64_t iters = 12;                 // GRU iterations (paper: 12 at inference)
+  int64_t iters = 0;                  // GRU iterations; 0 = default_iters(mode)
   stages::PrecisionChoice precision;  // nullopt = auto; resolved: fp32 or bf16
   std::string device = "cpu";         // cpu | cuda | cuda:N
   // TisOptions::temporal_filter / temporal_filter_px for this run; -1 = the weights' own.
@@ -49,8 +49,13 @@ void add_mode_option(CLI::App* command, stages::InferenceMode& mode,
 void add_precision_option(CLI::App* command, stages::PrecisionChoice& precision);
 
 // Declares --iters, GRU iterations, a positive integer (checked as it is parsed, with the one
-// error line "--iters must be >= 1, got 0").
-void add_iters_option(CLI::App* command, int64_t& iters);
+// error line "--iters must be >= 1, got 0"); `default_text` is shown as its default.
+void add_iters_option(CLI::App* command, int64_t& iters, const std::string& default_text);
+
+// GRU iterations without --iters: 12 (the paper's) for ip and bidirectional, 6 for fvp, where the
+// embedded checkpoint's FVP at 6 iterations is more accurate than its IP at 12 (and than its FVP
+// at 12) on held-out target video (data/weights/README.md, "Iterations").
+int64_t default_iters(stages::InferenceMode mode);
 
 // Declares --matcher (when offered), --weights, --random-weights, --preset, --mode, --iters,
 // --precision and --device on `command`, with the current values of `flags` as defaults.

@@ -57,12 +57,14 @@ inline std::optional<InferenceMode> find_inference_mode(
 }
 
 // The mode named `name`, read where text enters (a flag, a stage option, a config key `what`).
-// Throws std::invalid_argument "<what> must be ip, fvp or bidirectional, got 'x'".
+// Throws std::invalid_argument "<what> must be ip or fvp<reason>, got 'x'".
 inline InferenceMode parse_inference_mode(
     const std::string& name, const std::string& what,
-    const std::vector<InferenceMode>& allowed = all_inference_modes()) {
+    const std::vector<InferenceMode>& allowed = all_inference_modes(),
+    const std::string& reason = "") {
   if (const std::optional<InferenceMode> mode = find_inference_mode(name, allowed)) return *mode;
-  throw std::invalid_argument(what + " " + inference_mode_rule(allowed) + ", got '" + name + "'");
+  throw std::invalid_argument(what + " " + inference_mode_rule(allowed) + reason + ", got '" +
+                              name + "'");
 }
 
 }  // namespace tistsl::stages

@@ -3,7 +3,6 @@
 #include <torch/torch.h>
 
 #include <filesystem>
-#include <optional>
 #include <stdexcept>
 
 #include "stages/network/network_loading.h"
@@ -20,13 +19,7 @@ void add_mode_option(CLI::App* c, stages::InferenceMode& mode,
   c->add_option_function<std::string>(
        "--mode",
        [&mode, allowed, reason](const std::string& name) {
-         const std::optional<stages::InferenceMode> found =
-             stages::find_inference_mode(name, allowed);
-         if (!found) {
-           throw std::invalid_argument("--mode " + stages::inference_mode_rule(allowed) + reason +
-                                       ", got '" + name + "'");
-         }
-         mode = *found;
+         mode = stages::parse_inference_mode(name, "--mode", allowed, reason);
        },
        help + reason)
       ->default_str(stages::inference_mode_name(mode));

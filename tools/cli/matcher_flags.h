@@ -39,7 +39,7 @@ struct MatcherFlagChoices {
 };
 
 // Declares --mode on `command`: a name of one of `allowed`, read into `mode` with
-// stages::find_inference_mode as the flag is parsed; any other is the one error line
+// stages::parse_inference_mode as the flag is parsed; any other is the one error line
 // "--mode must be ip or fvp<reason>, got 'x'". Shared with `bench model`.
 void add_mode_option(CLI::App* command, stages::InferenceMode& mode,
                      const std::vector<stages::InferenceMode>& allowed,

@@ -2,6 +2,9 @@
 
 #include <c10/core/impl/LocalDispatchKeySet.h>
 
+#include <ATen/Dispatch.h>
+#include <ATen/Parallel.h>
+
 #include <cmath>
 
 #include "model/precision.h"
@@ -38,8 +41,9 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
   torch::Tensor corr = torch::einsum("aijk,aijh->ajkh", {match_left, match_right})
                            .reshape({b * h * w, 1, 1, match_right.size(3)});
   // [B,8,D,H,W] -> [B,H,W,8,D] -> [B*H*W,8,1,D]
+  // contiguous: the reshape may stay a strided view, which every lookup would then gather from.
   torch::Tensor volume =
-      gev.permute({0, 3, 4, 1, 2}).reshape({b * h * w, gev.size(1), 1, gev.size(2)});
+      gev.permute({0, 3, 4, 1, 2}).reshape({b * h * w, gev.size(1), 1, gev.size(2)}).contiguous();
   gev_pyramid_.push_back(volume);
   corr_pyramid_.push_back(corr);
   for (int64_t i = 1; i < levels; ++i) {
@@ -55,6 +59,13 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
 }
 
 torch::Tensor CombinedGeoEncodingVolume::lookup(const torch::Tensor& disp) const {
+  const bool needs_gradient =
+      torch::GradMode::is_enabled() &&
+      (gev_pyramid_[0].requires_grad() || corr_pyramid_[0].requires_grad());
+  return disp.is_cpu() && !needs_gradient ? lookup_cpu(disp) : lookup_sampled(disp);
+}
+
+torch::Tensor CombinedGeoEncodingVolume::lookup_sampled(const torch::Tensor& disp) const {
   const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
   const int64_t taps = 2 * radius_ + 1;
   const torch::Tensor dx =
@@ -70,8 +81,73 @@ torch::Tensor CombinedGeoEncodingVolume::lookup(const torch::Tensor& disp) const
     pyramid.push_back(
         sample_along_x(corr_pyramid_[i], right_x).view({batch_, height_, width_, -1}));
   }
-  // [B,H,W,162] -> [B,162,H,W]
-  return torch::cat(pyramid, -1).permute({0, 3, 1, 2}).contiguous();
+  // [B,H,W,162] -> [B,162,H,W], in channels-last strides (contiguous(format) where it matters)
+  return torch::cat(pyramid, -1).permute({0, 3, 1, 2});
+}
+
+namespace {
+
+// grid_sample's bilinear tap along x with align_corners and zero padding, at x in pixels.
+template <typename T>
+T interpolate_row(const T* row, int64_t width, T x) {
+  if (!std::isfinite(x)) return T(0);
+  const T left = std::floor(x);
+  const T right_weight = x - left;
+  const auto i = static_cast<int64_t>(left);
+  T value = 0;
+  if (i >= 0 && i < width) value += (T(1) - right_weight) * row[i];
+  if (i + 1 >= 0 && i + 1 < width) value += right_weight * row[i + 1];
+  return value;
+}
+
+}  // namespace
+
+// The same taps as lookup_sampled, written straight into the [B,H,W,162] result, one pixel at a
+// time: no sampling grids, no intermediate tensors, no concatenation.
+torch::Tensor CombinedGeoEncodingVolume::lookup_cpu(const torch::Tensor& disp) const {
+  const int64_t pixels = batch_ * height_ * width_;
+  const int64_t taps = 2 * radius_ + 1;
+  const int64_t groups = gev_pyramid_[0].size(1);
+  const auto levels = static_cast<int64_t>(gev_pyramid_.size());
+  const int64_t per_level = (groups + 1) * taps;
+  const torch::Tensor d = disp.reshape({pixels}).to(gev_pyramid_[0].scalar_type()).contiguous();
+  torch::Tensor out =
+      torch::empty({batch_, height_, width_, levels * per_level}, gev_pyramid_[0].options());
+  AT_DISPATCH_FLOATING_TYPES(out.scalar_type(), "geo_lookup", [&] {
+    std::vector<const scalar_t*> gev, corr;
+    std::vector<int64_t> gev_width, corr_width;
+    for (int64_t i = 0; i < levels; ++i) {
+      gev.push_back(gev_pyramid_[i].contiguous().data_ptr<scalar_t>());
+      corr.push_back(corr_pyramid_[i].contiguous().data_ptr<scalar_t>());
+      gev_width.push_back(gev_pyramid_[i].size(3));
+      corr_width.push_back(corr_pyramid_[i].size(3));
+    }
+    const scalar_t* disparity = d.data_ptr<scalar_t>();
+    scalar_t* result = out.data_ptr<scalar_t>();
+    at::parallel_for(0, pixels, 256, [&](int64_t begin, int64_t end) {
+      for (int64_t p = begin; p < end; ++p) {
+        const auto column = static_cast<scalar_t>(p % width_);
+        scalar_t* o = result + p * levels * per_level;
+        for (int64_t i = 0; i < levels; ++i) {
+          const auto scale = static_cast<scalar_t>(int64_t{1} << i);
+          const scalar_t centre = disparity[p] / scale;
+          const scalar_t* volume = gev[i] + p * groups * gev_width[i];
+          const scalar_t* row = corr[i] + p * corr_width[i];
+          for (int64_t t = 0; t < taps; ++t) {
+            const auto offset = static_cast<scalar_t>(t - radius_);
+            for (int64_t g = 0; g < groups; ++g) {
+              o[g * taps + t] =
+                  interpolate_row(volume + g * gev_width[i], gev_width[i], offset + centre);
+            }
+            o[groups * taps + t] =
+                interpolate_row(row, corr_width[i], column / scale - centre + offset);
+          }
+          o += per_level;
+        }
+      }
+    });
+  });
+  return out.permute({0, 3, 1, 2});
 }
 
 }  // namespace tistsl::model

@@ -20,8 +20,13 @@ class CombinedGeoEncodingVolume {
                             const torch::Tensor& gev, int64_t radius, int64_t levels);
 
   // disp [B,1,H,W] in 1/4 pixels -> [B, levels*(2r+1)*(8+1), H, W], channel layout per level:
-  // GEV taps (group-major, 8*(2r+1)), then correlation taps (2r+1).
+  // GEV taps (group-major, 8*(2r+1)), then correlation taps (2r+1). The result has
+  // channels-last strides (it is gathered per pixel); callers choose the layout they convolve in.
+  // On the CPU without gradients, one pass over the pixels (about 10x faster than the sampler);
+  // otherwise lookup_sampled.
   torch::Tensor lookup(const torch::Tensor& disp) const;
+  // The official code's way, through grid_sample: differentiable, any device.
+  torch::Tensor lookup_sampled(const torch::Tensor& disp) const;
 
  private:
   int64_t radius_;
@@ -29,6 +34,8 @@ class CombinedGeoEncodingVolume {
   std::vector<torch::Tensor> gev_pyramid_;   // [B*H*W, 8, 1, D / 2^i]
   std::vector<torch::Tensor> corr_pyramid_;  // [B*H*W, 1, 1, W / 2^i]
   torch::Tensor coords_;                     // [B*H*W,1,1,1] left-pixel x
+
+  torch::Tensor lookup_cpu(const torch::Tensor& disp) const;
 };
 
 // Official `bilinear_sampler` along x on an H=1 image: x in pixels of the sampled axis,

@@ -22,8 +22,8 @@ nn::Sequential superpixel_head() {
       nn::ConvTranspose2d(nn::ConvTranspose2dOptions(2 * 32, 9, 4).stride(2).padding(1)));
 }
 
-torch::Tensor normalise(const torch::Tensor& image) {
-  return (2 * (image / 255.0) - 1.0).contiguous();
+torch::Tensor normalise(const torch::Tensor& image, torch::MemoryFormat format) {
+  return (2 * (image / 255.0) - 1.0).contiguous(format);
 }
 
 void check_pair(const torch::Tensor& left, const torch::Tensor& right) {
@@ -74,8 +74,8 @@ TisStereoImpl::TisStereoImpl(TisOptions options) : options_(std::move(options)) 
 FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tensor& right,
                                     Outputs outputs, Trace* trace) {
   check_pair(left, right);
-  const torch::Tensor image1 = normalise(left);
-  const torch::Tensor image2 = normalise(right);
+  const torch::Tensor image1 = normalise(left, memory_format_);
+  const torch::Tensor image2 = normalise(right, memory_format_);
   std::vector<torch::Tensor> features_left = feature->forward(image1);
   std::vector<torch::Tensor> features_right = feature->forward(image2);
   FrameEncoding encoding;
@@ -141,7 +141,7 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
               " iterations, this frame needs ", iters);
   FramePrediction result;
   std::vector<torch::Tensor> net = encoding.net;
-  torch::Tensor disp = encoding.init_disp;
+  torch::Tensor disp = encoding.init_disp.contiguous(memory_format_);
   if (previous != nullptr && options_.warm_start > 0.0) {
     TORCH_CHECK(previous->disparity.sizes() == disp.sizes(), "the neighbour frame's disparity is ",
                 previous->disparity.sizes(), ", this frame's ", disp.sizes());
@@ -152,11 +152,13 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
     disp = disp.detach();
     if (previous != nullptr) fuse(net, previous->hidden[itr]);
     if (record_state) result.state.hidden.push_back(net);
-    const torch::Tensor geo = encoding.geo->lookup(disp);
+    const torch::Tensor geo = encoding.geo->lookup(disp).contiguous(memory_format_);
     if (trace != nullptr && itr == 0) trace->geo_iter0 = geo;
-    const UpdateOutput update = update_block->forward(net, encoding.context, geo, disp);
+    const bool upsampled = outputs == Outputs::kTraining || itr == iters - 1;
+    const UpdateOutput update =
+        update_block->forward(net, encoding.context, geo, disp, /*mask_features=*/upsampled);
     disp = disp + update.delta_disp;
-    if (outputs == Outputs::kInference && itr < iters - 1) continue;
+    if (!upsampled) continue;
     result.prediction.iterations.push_back(
         upsample_disp(disp, update.mask_features, encoding.stem_2x));
   }
@@ -239,6 +241,14 @@ void TisStereoImpl::set_temporal_filter(double weight, double sigma_px) {
   changed.temporal_filter_px = sigma_px;
   changed.validate();
   options_ = std::move(changed);
+}
+
+void TisStereoImpl::set_channels_last(bool on) {
+  memory_format_ = on ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  torch::NoGradGuard no_grad;
+  for (auto& parameter : parameters()) {
+    if (parameter.dim() == 4) parameter.set_data(parameter.contiguous(memory_format_));
+  }
 }
 
 void TisStereoImpl::freeze_batchnorm2d() {

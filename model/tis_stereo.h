@@ -105,6 +105,12 @@ class TisStereoImpl : public torch::nn::Module {
   // fine-tuning at small batches, where the running statistics would otherwise follow the last
   // few crops (data/weights/README.md, "Seventh pilot").
   void hold_batchnorm3d_statistics();
+  // Runs the 2D layers in channels-last (NHWC) layout: every 4D weight is stored so, and the
+  // images and per-iteration tensors enter so. oneDNN then convolves without reordering each
+  // input and output (bench model: see data/bench/README.md). Same arithmetic, other summation
+  // order; any mode, training included. Weights keep their values; files are written alike.
+  void set_channels_last(bool on);
+  bool channels_last() const { return memory_format_ == torch::MemoryFormat::ChannelsLast; }
   // Restores every fusion module to its identity initialisation.
   void reset_fusion_to_identity();
   int64_t igev_parameter_count() const;    // 12,598,114 for the official options
@@ -142,6 +148,7 @@ class TisStereoImpl : public torch::nn::Module {
                                 const torch::Tensor& neighbour) const;
 
   TisOptions options_;
+  torch::MemoryFormat memory_format_ = torch::MemoryFormat::Contiguous;
 };
 TORCH_MODULE(TisStereo);
 

@@ -13,6 +13,16 @@ nn::Conv2d make_conv(int64_t in, int64_t out, int64_t kernel) {
   return nn::Conv2d(nn::Conv2dOptions(in, out, kernel).padding(kernel / 2));
 }
 
+// A one-channel tensor is contiguous in both layouts, and torch::cat then falls back to NCHW for
+// the whole result: give it channels-last strides (same memory) when its partner has them.
+torch::Tensor in_layout_of(const torch::Tensor& x, const torch::Tensor& like) {
+  if (x.size(1) != 1 || !x.is_contiguous() ||
+      like.suggest_memory_format() != torch::MemoryFormat::ChannelsLast) {
+    return x;
+  }
+  return x.as_strided(x.sizes(), {x.stride(0), 1, x.size(3), 1});
+}
+
 }  // namespace
 
 torch::Tensor pool2x(const torch::Tensor& x) {
@@ -36,11 +46,15 @@ ConvGRUImpl::ConvGRUImpl(int64_t hidden, int64_t input) {
 
 torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& context,
                                    const std::vector<torch::Tensor>& inputs) {
-  const torch::Tensor x = torch::cat(inputs, 1);
-  const torch::Tensor hx = torch::cat({h, x}, 1);
+  // The state is fp32 under autocast; its copies inside the concatenations need not be.
+  const torch::ScalarType type = convolution_type(h);
+  std::vector<torch::Tensor> parts{h.to(type)};
+  for (const torch::Tensor& input : inputs) parts.push_back(input.to(type));
+  const torch::Tensor hx = torch::cat(parts, 1);
   const torch::Tensor z = convz->forward(hx).add_(context[0]).sigmoid_();
   const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
-  const torch::Tensor q = convq->forward(torch::cat({r * h, x}, 1)).add_(context[2]).tanh_();
+  parts[0] = (r * h).to(type);
+  const torch::Tensor q = convq->forward(torch::cat(parts, 1)).add_(context[2]).tanh_();
   return torch::addcmul(h, z, q - h);  // (1 - z) h + z q
 }
 
@@ -56,7 +70,7 @@ torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch:
   const torch::Tensor cor = convc2->forward(convc1->forward(geo).relu_()).relu_();
   const torch::Tensor dis = convd2->forward(convd1->forward(disp).relu_()).relu_();
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
-  return torch::cat({out, disp}, 1);
+  return torch::cat({out, in_layout_of(disp, out)}, 1);
 }
 
 DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
@@ -83,7 +97,8 @@ UpdateBlockImpl::UpdateBlockImpl(const std::vector<int64_t>& dims, int64_t level
 
 UpdateOutput UpdateBlockImpl::forward(std::vector<torch::Tensor>& net,
                                       const std::vector<GruContext>& context,
-                                      const torch::Tensor& geo, const torch::Tensor& disp) {
+                                      const torch::Tensor& geo, const torch::Tensor& disp,
+                                      bool mask_features) {
   // Order matters: each level reads the already-updated coarser state and the previous finer one.
   if (levels_ == 3) {
     net[2] = gru16->forward(net[2], context[2], {pool2x(net[1])});
@@ -97,7 +112,8 @@ UpdateOutput UpdateBlockImpl::forward(std::vector<torch::Tensor>& net,
   } else {
     net[0] = gru04->forward(net[0], context[0], {motion});
   }
-  return {mask_feat_4->forward(net[0]), disp_head->forward(net[0])};
+  return {mask_features ? mask_feat_4->forward(net[0]) : torch::Tensor(),
+          disp_head->forward(net[0])};
 }
 
 }  // namespace tistsl::model

@@ -52,18 +52,20 @@ class DispHeadImpl : public torch::nn::Module {
 TORCH_MODULE(DispHead);
 
 struct UpdateOutput {
-  torch::Tensor mask_features;  // [B,32,H/4,W/4], input of the convex upsampler
+  torch::Tensor mask_features;  // [B,32,H/4,W/4], input of the convex upsampler (when asked)
   torch::Tensor delta_disp;     // [B,1,H/4,W/4], in 1/4 pixels
 };
 
 // One refinement iteration over the GRU levels, coarse to fine: gru16, gru08, then gru04 fed by
 // the motion features. `net` holds the hidden states ([0] = 1/4, [1] = 1/8, [2] = 1/16) and is
-// updated in place.
+// updated in place. The mask features only feed the upsampler, so an iteration whose output is
+// not upsampled (inference, all but the last) skips them: `mask_features = false`.
 class UpdateBlockImpl : public torch::nn::Module {
  public:
   UpdateBlockImpl(const std::vector<int64_t>& hidden_dims, int64_t levels, int64_t geo_channels);
   UpdateOutput forward(std::vector<torch::Tensor>& net, const std::vector<GruContext>& context,
-                       const torch::Tensor& geo, const torch::Tensor& disp);
+                       const torch::Tensor& geo, const torch::Tensor& disp,
+                       bool mask_features = true);
 
   MotionEncoder encoder{nullptr};
   ConvGRU gru04{nullptr};

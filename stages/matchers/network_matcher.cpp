@@ -95,6 +95,8 @@ std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions
   }
   LoadedNetwork loaded = o.weights.empty() ? random_network(o.preset, device)
                                            : load_network(o.weights, o.preset, device);
+  // The matcher owns this network and only runs it: the faster layout (model/tis_stereo.h).
+  loaded.network->set_channels_last(true);
   if (o.temporal_filter != -1 || o.temporal_filter_px != -1) {
     const model::TisOptions& own = loaded.network->options();
     const double weight = o.temporal_filter != -1 ? o.temporal_filter : own.temporal_filter;

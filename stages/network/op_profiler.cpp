@@ -15,6 +15,7 @@ namespace tistsl::stages {
 struct OpProfiler::State {
   std::mutex mutex;
   std::map<std::string, OpStat> stats;
+  std::map<std::string, OpStat> convolutions;  // by shape
   double flop = 0;
 };
 
@@ -59,6 +60,18 @@ double bmm_flop(const at::RecordFunction& fn) {
   return 2.0 * static_cast<double>(a.size(0) * a.size(1) * a.size(2) * b.size(2));
 }
 
+std::string sizes_text(c10::IntArrayRef sizes) {
+  std::string text = "[";
+  for (size_t i = 0; i < sizes.size(); ++i) text += (i ? "," : "") + std::to_string(sizes[i]);
+  return text + "]";
+}
+
+std::string convolution_key(const at::RecordFunction& fn) {
+  const auto inputs = fn.inputs();
+  return "conv " + sizes_text(inputs[0].toTensor().sizes()) + " * " +
+         sizes_text(inputs[1].toTensor().sizes());
+}
+
 bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution";
 }
@@ -76,11 +89,13 @@ void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
                              .count();
   const std::string name = fn.name();
   double flop = 0;
+  std::string shape;
   if (is_convolution(name)) {
     // Only the outermost convolution counts: aten::convolution calls mkldnn_convolution.
     const auto outputs = fn.outputs();
     if (--convolution_depth == 0 && !outputs.empty() && outputs[0].isTensor()) {
       flop = convolution_flop(fn, outputs[0].toTensor());
+      if (flop > 0) shape = convolution_key(fn);
     }
   } else if (name == "aten::bmm" && convolution_depth == 0) {
     flop = bmm_flop(fn);
@@ -91,6 +106,21 @@ void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
   stat.calls += 1;
   stat.seconds += seconds;
   state->flop += flop;
+  if (!shape.empty()) {
+    OpStat& by_shape = state->convolutions[shape];
+    by_shape.name = shape;
+    by_shape.calls += 1;
+    by_shape.seconds += seconds;
+    by_shape.flop += flop;
+  }
+}
+
+std::vector<OpStat> by_decreasing_time(const std::map<std::string, OpStat>& stats) {
+  std::vector<OpStat> out;
+  for (const auto& [name, stat] : stats) out.push_back(stat);
+  std::sort(out.begin(), out.end(),
+            [](const OpStat& a, const OpStat& b) { return a.seconds > b.seconds; });
+  return out;
 }
 
 }  // namespace
@@ -116,11 +146,13 @@ OpProfiler::~OpProfiler() {
 std::vector<OpStat> OpProfiler::stats() const {
   State* state = active.load();
   std::lock_guard<std::mutex> lock(state->mutex);
-  std::vector<OpStat> out;
-  for (const auto& [name, stat] : state->stats) out.push_back(stat);
-  std::sort(out.begin(), out.end(),
-            [](const OpStat& a, const OpStat& b) { return a.seconds > b.seconds; });
-  return out;
+  return by_decreasing_time(state->stats);
+}
+
+std::vector<OpStat> OpProfiler::convolution_stats() const {
+  State* state = active.load();
+  std::lock_guard<std::mutex> lock(state->mutex);
+  return by_decreasing_time(state->convolutions);
 }
 
 double OpProfiler::flop() const {
@@ -133,6 +165,7 @@ void OpProfiler::reset() {
   State* state = active.load();
   std::lock_guard<std::mutex> lock(state->mutex);
   state->stats.clear();
+  state->convolutions.clear();
   state->flop = 0;
 }
 

@@ -12,6 +12,7 @@ struct OpStat {
   std::string name;  // ATen operator, e.g. "aten::convolution"
   int64_t calls = 0;
   double seconds = 0;  // inclusive wall time (nested operators count in their callers too)
+  double flop = 0;     // convolution shapes only (ConvolutionStats)
 };
 
 // While alive, records every ATen operator called by any thread and, with `count_flop`, the
@@ -28,6 +29,10 @@ class OpProfiler {
 
   // Operators sorted by decreasing time.
   std::vector<OpStat> stats() const;
+  // With count_flop: one entry per convolution shape, named "conv <input sizes> * <weight
+  // sizes>", with its time and arithmetic, sorted by decreasing time. Where the time of a
+  // network goes, and at what rate each layer shape runs.
+  std::vector<OpStat> convolution_stats() const;
   // Floating-point operations recorded so far (convolutions and matrix products).
   double flop() const;
   void reset();

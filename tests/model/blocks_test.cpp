@@ -60,6 +60,35 @@ TEST(SampleAlongX, InterpolatesLinearlyAndReadsZeroOutside) {
                               torch::tensor({10.f, 15.f, 30.f, 0.f, 0.f})));
 }
 
+// The pixel loop that inference uses against the official grid_sample path, with disparities
+// that reach past both ends of the volume and of the correlation rows.
+TEST(GeoLookup, PixelLoopMatchesTheSampler) {
+  torch::manual_seed(3);
+  for (const auto type : {torch::kFloat32, torch::kDouble}) {
+    const auto options = torch::TensorOptions().dtype(type);
+    const torch::Tensor left = torch::randn({2, 16, 4, 24}, options);
+    const torch::Tensor right = torch::randn({2, 16, 4, 24}, options);
+    const torch::Tensor gev = torch::randn({2, 8, 12, 4, 24}, options);
+    const CombinedGeoEncodingVolume volume(left, right, gev, /*radius=*/4, /*levels=*/2);
+    const torch::Tensor disp = torch::rand({2, 1, 4, 24}, options) * 30 - 8;
+    torch::NoGradGuard no_grad;
+    const torch::Tensor fused = volume.lookup(disp);
+    const torch::Tensor sampled = volume.lookup_sampled(disp);
+    ASSERT_EQ(fused.sizes(), sampled.sizes());
+    EXPECT_TRUE(fused.is_contiguous(torch::MemoryFormat::ChannelsLast));
+    EXPECT_LT((fused - sampled).abs().max().item<double>(), type == torch::kDouble ? 1e-9 : 1e-4);
+  }
+}
+
+TEST(GeoLookup, GradientsTakeTheSampler) {
+  const torch::Tensor gev = torch::randn({1, 8, 12, 2, 8}).requires_grad_();
+  const CombinedGeoEncodingVolume volume(torch::randn({1, 16, 2, 8}), torch::randn({1, 16, 2, 8}),
+                                         gev, 4, 2);
+  volume.lookup(torch::rand({1, 1, 2, 8}) * 10).sum().backward();
+  ASSERT_TRUE(gev.grad().defined());
+  EXPECT_GT(gev.grad().abs().sum().item<double>(), 0);
+}
+
 TEST(Pool2x, CountsZeroPaddingInBorderAverages) {
   const torch::Tensor pooled = pool2x(torch::ones({1, 1, 2, 2}));
   EXPECT_NEAR(pooled.item<float>(), 4.0 / 9.0, 1e-6);

@@ -128,6 +128,15 @@ TEST_P(Parity, TestModeFourIterations) {
   expect_absolute(prediction.final(), fixture_, "test.iters4");
 }
 
+// The layout inference runs in (network matcher, bench): same numbers within the tolerance.
+TEST_P(Parity, TestModeFourIterationsChannelsLast) {
+  network_->eval();
+  network_->set_channels_last(true);
+  torch::NoGradGuard no_grad;
+  const Prediction prediction = network_->forward(left(), right(), 4, Outputs::kInference);
+  expect_absolute(prediction.final(), fixture_, "test.iters4");
+}
+
 // One training step as the official train_stereo.py takes it: train(), freeze_bn (BatchNorm3d
 // keeps batch statistics), 3 iterations, sequence loss over 0 < gt < 192.
 TEST_P(Parity, TrainingStepLossAndGradients) {

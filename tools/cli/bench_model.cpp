@@ -3,6 +3,7 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
@@ -53,7 +54,7 @@ double reference_conv_gflops(const torch::Device& device, stages::Precision prec
 
 // The figures as one JSON line or aligned text, then the slowest operators when profiled.
 void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& ops,
-                  const BenchModelOptions& o) {
+                  const std::vector<stages::OpStat>& convolutions, const BenchModelOptions& o) {
   if (o.json) {
     std::cout << out.dump() << "\n";
   } else {
@@ -66,6 +67,14 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
     for (size_t i = 0; i < std::min<size_t>(ops.size(), 25); ++i) {
       std::cout << "  " << std::left << std::setw(40) << ops[i].name << std::setw(12)
                 << ops[i].seconds << ops[i].calls << "\n";
+    }
+    std::cout << "slowest convolution shapes (input * weight; seconds, calls, GFLOP/s):\n";
+    for (size_t i = 0; i < std::min<size_t>(convolutions.size(), 25); ++i) {
+      const stages::OpStat& c = convolutions[i];
+      std::ostringstream rate;
+      rate << std::fixed << std::setprecision(1) << c.flop / c.seconds / 1e9;
+      std::cout << "  " << std::left << std::setw(48) << c.name << std::setw(12) << c.seconds
+                << std::setw(6) << c.calls << rate.str() << "\n";
     }
   }
 }
@@ -81,6 +90,7 @@ void run_bench_model(const BenchModelOptions& o) {
   model::TisStereo network(model::TisOptions::preset(o.preset));
   network->to(device);
   network->eval();
+  network->set_channels_last(!o.nchw);  // as tistsl infer runs it, unless asked
   c10::InferenceMode inference;
   const auto image = [&] { return torch::rand({1, 3, o.height, o.width}, device) * 255; };
   const torch::Tensor left = image(), right = image();
@@ -103,11 +113,16 @@ void run_bench_model(const BenchModelOptions& o) {
     }
     gflop = profiler.flop() / 1e9;
   }
-  std::vector<stages::OpStat> ops;
+  std::vector<stages::OpStat> ops, convolutions;
   if (o.profile) {  // a warm pass: the first one also builds oneDNN's kernels
     stages::OpProfiler profiler(/*count_flop=*/false);
     run_once();
     ops = profiler.stats();
+  }
+  if (o.profile) {  // recording the shapes costs a little time per operator: a pass of its own
+    stages::OpProfiler profiler(/*count_flop=*/true);
+    run_once();
+    convolutions = profiler.convolution_stats();
   }
   std::vector<double> times;
   for (int r = 0; r < o.reps; ++r) {
@@ -123,6 +138,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"mode", stages::inference_mode_name(o.mode)},
                         {"precision", stages::precision_name(precision)},
                         {"preset", o.preset},
+                        {"layout", o.nchw ? "nchw" : "channels_last"},
                         {"device", o.device},
                         {"threads", budget.threads()},
                         {"reps", o.reps},
@@ -133,7 +149,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"network_gflops", gflop / median_s},
                         {"reference_conv_gflops", reference},
                         {"conv_throughput_fraction", gflop / median_s / reference}};
-  print_report(out, ops, o);
+  print_report(out, ops, convolutions, o);
 }
 
 void add_bench_model_command(CLI::App& bench) {
@@ -153,6 +169,8 @@ void add_bench_model_command(CLI::App& bench) {
   command->add_option("--reps", o->reps, "timed passes after one warm-up")->capture_default_str();
   command->add_flag("--json", o->json, "print one JSON object");
   command->add_flag("--profile", o->profile, "also list the slowest operators");
+  command->add_flag("--nchw", o->nchw,
+                    "run the 2D layers in NCHW layout instead of channels-last (the layout before)");
   command->callback([o] { run_bench_model(*o); });
 }
 

@@ -23,6 +23,7 @@ struct BenchModelOptions {
   int reps = 5;          // timed forward passes after one warm-up
   bool json = false;     // one JSON object instead of a table
   bool profile = false;  // also print the slowest operators
+  bool nchw = false;     // the 2D layers in NCHW instead of channels-last (for comparison)
 };
 
 // Adds `model` under the `bench` subcommand.

@@ -4,6 +4,7 @@ add_library(tistsl_model
   blocks.cpp
   sync_batch_norm.cpp
   conv3d.cpp
+  conv_transpose2d.cpp
   feature.cpp
   context_encoder.cpp
   cost_volume.cpp

@@ -1,6 +1,7 @@
 #include "model/blocks.h"
 
 #include "model/conv3d.h"
+#include "model/conv_transpose2d.h"
 
 namespace tistsl::model {
 
@@ -31,7 +32,7 @@ BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : r
 }
 
 torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = conv ? conv->forward(x) : conv_t->forward(x);
+  torch::Tensor y = conv ? conv->forward(x) : transposed_forward(*conv_t, x);
   y = bn ? bn->forward(y) : instance_norm(y);
   return relu_ ? basic_leaky_relu_(y) : y;
 }

@@ -1,6 +1,7 @@
 #include "model/tis_stereo.h"
 
 #include "model/conv3d.h"
+#include "model/conv_transpose2d.h"
 #include "model/precision.h"
 #include "model/upsample.h"
 
@@ -193,7 +194,8 @@ torch::Tensor TisStereoImpl::upsample_disp(const torch::Tensor& disp,
                                            const torch::Tensor& mask_features,
                                            const torch::Tensor& stem_2x) {
   const torch::Tensor xspx = spx_2_gru->forward(mask_features, stem_2x);
-  const torch::Tensor weights = torch::softmax(spx_gru->forward(xspx), 1);
+  auto& head = *spx_gru[0]->as<nn::ConvTranspose2d>();
+  const torch::Tensor weights = torch::softmax(transposed_forward(head, xspx), 1);
   return context_upsample(disp * 4.0, weights);
 }
 

@@ -68,9 +68,13 @@ MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
 
 torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& geo) {
   const torch::Tensor cor = convc2->forward(convc1->forward(geo).relu_()).relu_();
-  const torch::Tensor dis = convd2->forward(convd1->forward(disp).relu_()).relu_();
+  // One-channel input and weight leave the layout open; this one follows the geometry's.
+  const torch::Tensor disp_in = in_layout_of(disp, cor);
+  const torch::Tensor dis = convd2->forward(convd1->forward(disp_in).relu_()).relu_();
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
-  return torch::cat({out, in_layout_of(disp, out)}, 1);
+  // The motion features only enter the GRU's convolutions, so the raw disparity may take their
+  // type (bf16 under autocast) instead of promoting all 128 channels to fp32.
+  return torch::cat({out, disp_in.to(convolution_type(disp))}, 1);
 }
 
 DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {

@@ -3,6 +3,7 @@
 
 #include <iostream>
 
+#include "model/conv_transpose2d.h"
 #include "model/cost_volume.h"
 #include "model/geometry.h"
 #include "model/temporal_fusion.h"
@@ -87,6 +88,21 @@ TEST(GeoLookup, GradientsTakeTheSampler) {
   volume.lookup(torch::rand({1, 1, 2, 8}) * 10).sum().backward();
   ASSERT_TRUE(gev.grad().defined());
   EXPECT_GT(gev.grad().abs().sum().item<double>(), 0);
+}
+
+TEST(ConvTranspose2d, PhasesAsOneConvolutionMatchLibTorch) {
+  torch::manual_seed(5);
+  const torch::Tensor weight = torch::randn({6, 5, 4, 4});
+  const torch::Tensor bias = torch::randn({5});
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const torch::Tensor input = torch::randn({2, 6, 7, 9}).contiguous(format);
+    for (const torch::Tensor& b : {bias, torch::Tensor()}) {
+      const torch::Tensor expected = torch::conv_transpose2d(input, weight, b, 2, 1);
+      const torch::Tensor got = conv_transpose2d_k4s2p1(input, weight, b);
+      ASSERT_EQ(got.sizes(), expected.sizes());
+      EXPECT_LT((got - expected).abs().max().item<double>(), 1e-4);
+    }
+  }
 }
 
 TEST(Pool2x, CountsZeroPaddingInBorderAverages) {

@@ -69,7 +69,7 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
                 << ops[i].seconds << ops[i].calls << "\n";
     }
     std::cout << "slowest convolution shapes (input * weight; seconds, calls, GFLOP/s):\n";
-    for (size_t i = 0; i < std::min<size_t>(convolutions.size(), 25); ++i) {
+    for (size_t i = 0; i < std::min<size_t>(convolutions.size(), 200); ++i) {
       const stages::OpStat& c = convolutions[i];
       std::ostringstream rate;
       rate << std::fixed << std::setprecision(1) << c.flop / c.seconds / 1e9;

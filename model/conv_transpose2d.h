@@ -1,0 +1,21 @@
+// The 4x4, stride 2, padding 1 transposed 2D convolution IGEV uses (feature decoder, upsampling
+// heads), computed as one direct 3x3 convolution with four output phases and a pixel shuffle.
+// LibTorch 1.13 runs CPU transposed 2D convolutions on its slow path (im2col with a zeroed
+// column buffer, ~5x slower than oneDNN); the direct convolution runs on oneDNN, in the input's
+// layout.
+#pragma once
+
+#include <torch/torch.h>
+
+namespace tistsl::model {
+
+// Same result as torch::conv_transpose2d(input, weight, bias, 2, 1):
+// input [B,I,H,W], weight [I,O,4,4], bias [O] or undefined -> [B,O,2H,2W].
+torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
+                                      const torch::Tensor& bias);
+
+// A layer's forward through conv_transpose2d_k4s2p1 where that is faster and no gradient is
+// needed (the CPU, inference), its own forward elsewhere (training keeps the official operator).
+torch::Tensor transposed_forward(torch::nn::ConvTranspose2dImpl& layer, const torch::Tensor& input);
+
+}  // namespace tistsl::model

@@ -15,6 +15,22 @@ torch::Tensor instance_norm(const torch::Tensor& x) {
                               /*eps=*/1e-5, /*cudnn_enabled=*/false);
 }
 
+torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn, const torch::Tensor& x) {
+  const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&conv.options.padding());
+  const bool zero_padded = c10::get_if<torch::enumtype::kZeros>(&conv.options.padding_mode());
+  if (torch::GradMode::is_enabled() || bn.is_training() || padding == nullptr || !zero_padded ||
+      !bn.options.track_running_stats() || !bn.options.affine()) {
+    return bn.forward(conv.forward(x));
+  }
+  const torch::Tensor scale = bn.weight * torch::rsqrt(bn.running_var + bn.options.eps());
+  torch::Tensor shift = bn.bias - bn.running_mean * scale;
+  if (conv.bias.defined()) shift = shift + conv.bias * scale;
+  const torch::Tensor weight =
+      (conv.weight * scale.view({-1, 1, 1, 1})).contiguous(conv.weight.suggest_memory_format());
+  return torch::conv2d(x, weight, shift, conv.options.stride(), *padding, conv.options.dilation(),
+                       conv.options.groups());
+}
+
 BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : relu_(relu) {
   if (spec.deconv) {
     conv_t = register_module(
@@ -32,8 +48,13 @@ BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : r
 }
 
 torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = conv ? conv->forward(x) : transposed_forward(*conv_t, x);
-  y = bn ? bn->forward(y) : instance_norm(y);
+  torch::Tensor y;
+  if (conv && bn) {
+    y = conv_batch_norm(*conv, *bn, x);
+  } else {
+    y = conv ? conv->forward(x) : transposed_forward(*conv_t, x);
+    y = bn ? bn->forward(y) : instance_norm(y);
+  }
   return relu_ ? basic_leaky_relu_(y) : y;
 }
 
@@ -109,10 +130,14 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in, int64_t planes, int64_t stride)
 }
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = norm1->forward(conv1->forward(x)).relu_();
-  y = norm2->forward(conv2->forward(y)).relu_();
+  torch::Tensor y = conv_batch_norm(*conv1, *norm1, x).relu_();
+  y = conv_batch_norm(*conv2, *norm2, y).relu_();
   // Out of place: the in-place ReLU above saved y for its backward.
-  return (y + (downsample ? downsample->forward(x) : x)).relu_();
+  const torch::Tensor shortcut =
+      downsample ? conv_batch_norm(*downsample[0]->as<nn::Conv2d>(),
+                                   *downsample[1]->as<nn::BatchNorm2d>(), x)
+                 : x;
+  return (y + shortcut).relu_();
 }
 
 }  // namespace tistsl::model

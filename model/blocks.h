@@ -99,6 +99,13 @@ class ResidualBlockImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ResidualBlock);
 
+// bn(conv(x)) for a BatchNorm2d in eval mode (inference, or training with the official frozen
+// BatchNorm2d): without gradients, one convolution with the normalisation folded into its weight
+// and bias (w * g / sqrt(v + eps), b' = beta + (b - mean) * g / sqrt(v + eps)), which saves a pass
+// over the activations; otherwise the two layers as they are, so training is unchanged.
+torch::Tensor conv_batch_norm(torch::nn::Conv2dImpl& conv, torch::nn::BatchNorm2dImpl& bn,
+                              const torch::Tensor& x);
+
 // LeakyReLU with the official default slope, in place on a fresh activation.
 torch::Tensor basic_leaky_relu_(torch::Tensor x);
 // Instance norm without affine parameters or running statistics (PyTorch's InstanceNorm2d default).

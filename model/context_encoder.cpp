@@ -57,7 +57,7 @@ void ContextEncoderImpl::init_weights() {
 }
 
 ContextFeatures ContextEncoderImpl::forward(const torch::Tensor& image, int64_t levels) {
-  torch::Tensor x = norm1->forward(conv1->forward(image)).relu_();
+  torch::Tensor x = conv_batch_norm(*conv1, *norm1, image).relu_();
   x = layer3->forward(layer2->forward(layer1->forward(x)));
   ContextFeatures out;
   const auto run_heads = [&out](nn::ModuleList& heads, const torch::Tensor& input) {

@@ -62,8 +62,8 @@ DepthwiseSeparableImpl::DepthwiseSeparableImpl(int64_t in, int64_t out) {
 }
 
 torch::Tensor DepthwiseSeparableImpl::forward(const torch::Tensor& x) {
-  const torch::Tensor y = mobilenet_relu6_(bn1->forward(conv_dw->forward(x)));
-  return bn2->forward(conv_pw->forward(y));
+  const torch::Tensor y = mobilenet_relu6_(conv_batch_norm(*conv_dw, *bn1, x));
+  return conv_batch_norm(*conv_pw, *bn2, y);
 }
 
 InvertedResidualImpl::InvertedResidualImpl(int64_t in, int64_t out, int64_t stride,
@@ -79,9 +79,9 @@ InvertedResidualImpl::InvertedResidualImpl(int64_t in, int64_t out, int64_t stri
 }
 
 torch::Tensor InvertedResidualImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = mobilenet_relu6_(bn1->forward(conv_pw->forward(x)));
-  y = mobilenet_relu6_(bn2->forward(conv_dw->forward(y)));
-  y = bn3->forward(conv_pwl->forward(y));
+  torch::Tensor y = mobilenet_relu6_(conv_batch_norm(*conv_pw, *bn1, x));
+  y = mobilenet_relu6_(conv_batch_norm(*conv_dw, *bn2, y));
+  y = conv_batch_norm(*conv_pwl, *bn3, y);
   return residual_ ? y + x : y;
 }
 
@@ -123,7 +123,7 @@ void FeatureImpl::init_trunk_weights() {
 }
 
 std::vector<torch::Tensor> FeatureImpl::forward(const torch::Tensor& image) {
-  const torch::Tensor stem = mobilenet_relu6_(bn1->forward(conv_stem->forward(image)));
+  const torch::Tensor stem = mobilenet_relu6_(conv_batch_norm(*conv_stem, *bn1, image));
   const torch::Tensor x2 = run_blocks(block0, stem);
   const torch::Tensor x4 = run_blocks(block1, x2);
   const torch::Tensor x8 = run_blocks(block2, x4);

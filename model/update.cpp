@@ -55,7 +55,9 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
   parts[0] = (r * h).to(type);
   const torch::Tensor q = convq->forward(torch::cat(parts, 1)).add_(context[2]).tanh_();
-  return torch::addcmul(h, z, q - h);  // (1 - z) h + z q
+  // (1 - z) h + z q in the state's type, as one fused lerp (addcmul on a fresh q - h was ~10x
+  // slower on the CPU).
+  return torch::lerp(h, q.to(h.scalar_type()), z.to(h.scalar_type()));
 }
 
 MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {

@@ -20,6 +20,11 @@ namespace {
 
 constexpr std::size_t kLargeBlock = 64 << 10;  // smaller tensors stay with glibc's heap
 constexpr std::size_t kHugePage = 2 << 20;
+// Mapped bytes beyond 1.125x the peak of live ones that the cache keeps before it unmaps. With a
+// single huge page of slack, a frame whose tensor sizes vary (GRU levels, encoder stages) kept
+// evicting blocks it needed again: ~115 fresh mappings per 256x320 frame, each faulting its pages
+// in (the GRU update at 1/4 took 2 ms instead of 0.1 ms).
+constexpr std::size_t kTrimSlack = std::size_t{64} << 20;
 
 // Sizes round up to 64 KiB, or to whole huge pages from 2 MiB on, so tensors of nearly equal
 // size share blocks.
@@ -88,7 +93,7 @@ class CachingCpuAllocator final : public c10::Allocator {
   // moment needed (mutex held).
   void trim_for(std::size_t size) const {
     const std::size_t peak = std::max(peak_live_bytes_, live_bytes_ + size);
-    const std::size_t limit = peak + peak / 8 + kHugePage;
+    const std::size_t limit = peak + peak / 8 + kTrimSlack;
     while (!free_.empty() && live_bytes_ + free_bytes_ + size > limit) {
       const auto largest = std::prev(free_.end());
       munmap(largest->second.back(), largest->first);
@@ -130,7 +135,9 @@ void install_caching_allocator() {
   if (policy != nullptr && std::strcmp(policy, "system") == 0) return;
   if (instance != nullptr) return;
 #if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, kLargeBlock);  // what stays with glibc never needs a fresh mapping
+  // oneDNN's scratchpads and reordered weights (plain malloc, up to a few MiB per convolution)
+  // come from the heap instead of a fresh mapping per call (32 MiB is glibc's largest setting).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
 #endif
   static CachingCpuAllocator allocator(c10::GetDefaultCPUAllocator());

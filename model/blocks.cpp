@@ -15,7 +15,8 @@ torch::Tensor instance_norm(const torch::Tensor& x) {
                               /*eps=*/1e-5, /*cudnn_enabled=*/false);
 }
 
-torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn, const torch::Tensor& x) {
+torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
+                              const torch::Tensor& x) {
   const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&conv.options.padding());
   const bool zero_padded = c10::get_if<torch::enumtype::kZeros>(&conv.options.padding_mode());
   if (torch::GradMode::is_enabled() || bn.is_training() || padding == nullptr || !zero_padded ||
@@ -133,10 +134,10 @@ torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
   torch::Tensor y = conv_batch_norm(*conv1, *norm1, x).relu_();
   y = conv_batch_norm(*conv2, *norm2, y).relu_();
   // Out of place: the in-place ReLU above saved y for its backward.
-  const torch::Tensor shortcut =
-      downsample ? conv_batch_norm(*downsample[0]->as<nn::Conv2d>(),
-                                   *downsample[1]->as<nn::BatchNorm2d>(), x)
-                 : x;
+  const torch::Tensor shortcut = downsample
+                                     ? conv_batch_norm(*downsample[0]->as<nn::Conv2d>(),
+                                                       *downsample[1]->as<nn::BatchNorm2d>(), x)
+                                     : x;
   return (y + shortcut).relu_();
 }
 

@@ -33,7 +33,8 @@ torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::T
       F::conv2d(input, direct, F::Conv2dFuncOptions().bias(direct_bias).padding(1)), 2);
 }
 
-torch::Tensor transposed_forward(torch::nn::ConvTranspose2dImpl& layer, const torch::Tensor& input) {
+torch::Tensor transposed_forward(torch::nn::ConvTranspose2dImpl& layer,
+                                 const torch::Tensor& input) {
   const auto& o = layer.options;
   const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&o.padding());
   const auto is = [](const torch::ExpandingArray<2>& array, int64_t value) {

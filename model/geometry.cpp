@@ -1,9 +1,8 @@
 #include "model/geometry.h"
 
-#include <c10/core/impl/LocalDispatchKeySet.h>
-
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
+#include <c10/core/impl/LocalDispatchKeySet.h>
 
 #include <cmath>
 
@@ -39,7 +38,8 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
   // All-pairs correlation, a plain dot product over channels (no 1/sqrt(C), unlike RAFT):
   // [B,C,H,W1] x [B,C,H,W2] -> [B,H,W1,W2] -> [B*H*W1,1,1,W2]
   torch::Tensor corr = torch::einsum("aijk,aijh->ajkh", {match_left, match_right})
-                           .reshape({b * h * w, 1, 1, match_right.size(3)});
+                           .reshape({b * h * w, 1, 1, match_right.size(3)})
+                           .contiguous();
   // [B,8,D,H,W] -> [B,H,W,8,D] -> [B*H*W,8,1,D]
   // contiguous: the reshape may stay a strided view, which every lookup would then gather from.
   torch::Tensor volume =
@@ -47,8 +47,8 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
   gev_pyramid_.push_back(volume);
   corr_pyramid_.push_back(corr);
   for (int64_t i = 1; i < levels; ++i) {
-    volume = F::avg_pool2d(volume, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2}));
-    corr = F::avg_pool2d(corr, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2}));
+    volume = F::avg_pool2d(volume, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2})).contiguous();
+    corr = F::avg_pool2d(corr, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2})).contiguous();
     gev_pyramid_.push_back(volume);
     corr_pyramid_.push_back(corr);
   }
@@ -59,9 +59,8 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
 }
 
 torch::Tensor CombinedGeoEncodingVolume::lookup(const torch::Tensor& disp) const {
-  const bool needs_gradient =
-      torch::GradMode::is_enabled() &&
-      (gev_pyramid_[0].requires_grad() || corr_pyramid_[0].requires_grad());
+  const bool needs_gradient = torch::GradMode::is_enabled() &&
+                              (gev_pyramid_[0].requires_grad() || corr_pyramid_[0].requires_grad());
   return disp.is_cpu() && !needs_gradient ? lookup_cpu(disp) : lookup_sampled(disp);
 }
 
@@ -117,8 +116,9 @@ torch::Tensor CombinedGeoEncodingVolume::lookup_cpu(const torch::Tensor& disp) c
     std::vector<const scalar_t*> gev, corr;
     std::vector<int64_t> gev_width, corr_width;
     for (int64_t i = 0; i < levels; ++i) {
-      gev.push_back(gev_pyramid_[i].contiguous().data_ptr<scalar_t>());
-      corr.push_back(corr_pyramid_[i].contiguous().data_ptr<scalar_t>());
+      // The constructor made every level contiguous: the pointers stay valid with the members.
+      gev.push_back(gev_pyramid_[i].data_ptr<scalar_t>());
+      corr.push_back(corr_pyramid_[i].data_ptr<scalar_t>());
       gev_width.push_back(gev_pyramid_[i].size(3));
       corr_width.push_back(corr_pyramid_[i].size(3));
     }

@@ -31,8 +31,8 @@ class CombinedGeoEncodingVolume {
  private:
   int64_t radius_;
   int64_t batch_, height_, width_;
-  std::vector<torch::Tensor> gev_pyramid_;   // [B*H*W, 8, 1, D / 2^i]
-  std::vector<torch::Tensor> corr_pyramid_;  // [B*H*W, 1, 1, W / 2^i]
+  std::vector<torch::Tensor> gev_pyramid_;   // [B*H*W, 8, 1, D / 2^i], each level contiguous
+  std::vector<torch::Tensor> corr_pyramid_;  // [B*H*W, 1, 1, W / 2^i], each level contiguous
   torch::Tensor coords_;                     // [B*H*W,1,1,1] left-pixel x
 
   torch::Tensor lookup_cpu(const torch::Tensor& disp) const;

@@ -107,8 +107,8 @@ class TisStereoImpl : public torch::nn::Module {
   void hold_batchnorm3d_statistics();
   // Runs the 2D layers in channels-last (NHWC) layout: every 4D weight is stored so, and the
   // images and per-iteration tensors enter so. oneDNN then convolves without reordering each
-  // input and output (bench model: see data/bench/README.md). Same arithmetic, other summation
-  // order; any mode, training included. Weights keep their values; files are written alike.
+  // input and output. Same arithmetic, another summation order; any mode, training included.
+  // Weights keep their values and are written to files alike. Figures: docs/speed.md.
   void set_channels_last(bool on);
   bool channels_last() const { return memory_format_ == torch::MemoryFormat::ChannelsLast; }
   // Restores every fusion module to its identity initialisation.

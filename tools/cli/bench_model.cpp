@@ -3,8 +3,8 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
 
 #include "model/tis_stereo.h"
@@ -169,8 +169,9 @@ void add_bench_model_command(CLI::App& bench) {
   command->add_option("--reps", o->reps, "timed passes after one warm-up")->capture_default_str();
   command->add_flag("--json", o->json, "print one JSON object");
   command->add_flag("--profile", o->profile, "also list the slowest operators");
-  command->add_flag("--nchw", o->nchw,
-                    "run the 2D layers in NCHW layout instead of channels-last (the layout before)");
+  command->add_flag(
+      "--nchw", o->nchw,
+      "run the 2D layers in NCHW layout instead of channels-last (the layout before)");
   command->callback([o] { run_bench_model(*o); });
 }
 

@@ -15,13 +15,16 @@ ChannelAttentionImpl::ChannelAttentionImpl(int64_t channels, int64_t reduction) 
   fc2->bias.zero_();
 }
 
-torch::Tensor ChannelAttentionImpl::forward(const torch::Tensor& x) {
+torch::Tensor ChannelAttentionImpl::gate(const torch::Tensor& average,
+                                         const torch::Tensor& maximum) {
   const auto mlp = [this](const torch::Tensor& pooled) {
     return fc2->forward(fc1->forward(pooled).relu_());
   };
-  const torch::Tensor avg = x.mean({2, 3}, /*keepdim=*/true);  // [B,C,1,1]
-  const torch::Tensor max = x.amax({2, 3}, /*keepdim=*/true);  // [B,C,1,1]
-  return x * torch::sigmoid(mlp(avg) + mlp(max));
+  return torch::sigmoid(mlp(average) + mlp(maximum));
+}
+
+torch::Tensor ChannelAttentionImpl::forward(const torch::Tensor& x) {
+  return x * gate(x.mean({2, 3}, /*keepdim=*/true), x.amax({2, 3}, /*keepdim=*/true));
 }
 
 TemporalFusionImpl::TemporalFusionImpl(int64_t channels, int64_t reduction) : channels_(channels) {
@@ -42,7 +45,21 @@ void TemporalFusionImpl::reset_to_identity() {
 }
 
 torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& h, const torch::Tensor& h_other) {
-  return conv_f->forward(cam->forward(torch::cat({h, h_other}, 1)));
+  if (torch::GradMode::is_enabled() || h.size(0) != 1) {
+    return conv_f->forward(cam->forward(torch::cat({h, h_other}, 1)));
+  }
+  // Pooling the concatenation pools each half; conv_f(x * g) = (W diag(g)) x.
+  const auto pooled = [&h, &h_other](bool average) {
+    const auto pool = [average](const torch::Tensor& x) {
+      return average ? x.mean({2, 3}, /*keepdim=*/true) : x.amax({2, 3}, /*keepdim=*/true);
+    };
+    return torch::cat({pool(h), pool(h_other)}, 1);  // [1,2C,1,1]
+  };
+  const torch::Tensor gate = cam->gate(pooled(true), pooled(false)).view({1, -1, 1, 1});
+  const torch::Tensor weight = conv_f->weight * gate.to(conv_f->weight.scalar_type());
+  const std::vector<torch::Tensor> halves = weight.split(channels_, 1);
+  return torch::conv2d(h, halves[0].contiguous(h.suggest_memory_format()), conv_f->bias)
+      .add_(torch::conv2d(h_other, halves[1].contiguous(h_other.suggest_memory_format())));
 }
 
 }  // namespace tistsl::model

@@ -12,6 +12,8 @@ class ChannelAttentionImpl : public torch::nn::Module {
  public:
   ChannelAttentionImpl(int64_t channels, int64_t reduction);
   torch::Tensor forward(const torch::Tensor& x);  // [B,C,H,W] -> [B,C,H,W]
+  // The gate alone, from the pooled statistics: [B,C,1,1] average and max -> [B,C,1,1].
+  torch::Tensor gate(const torch::Tensor& average, const torch::Tensor& maximum);
 
   torch::nn::Conv2d fc1{nullptr};
   torch::nn::Conv2d fc2{nullptr};
@@ -22,6 +24,8 @@ TORCH_MODULE(ChannelAttention);
 // its own GRU at the same iteration. conv_f is a 1x1 convolution from 2C to C, initialised to
 // 2 * identity on the h_t half and zero on the h_other half: with the 0.5 gate of a fresh `cam`,
 // a new fusion module returns h_t exactly, so a pretrained image model is unchanged.
+// Without gradients and for one sample, the gate is folded into conv_f's weights and the two
+// halves convolved apart: the same sum without the concatenation and the gated copy.
 class TemporalFusionImpl : public torch::nn::Module {
  public:
   TemporalFusionImpl(int64_t channels, int64_t reduction);

@@ -288,75 +288,97 @@ TeacherThreads teacher_threads(int threads, bool backward_branch) {
   return result;
 }
 
+namespace {
+
+// The nodes of one V2V graph, in step order: draw, gate on the previous EMA, teacher FVP (and
+// BVP), ST-CFM, gate on the previous step's end, student update, EMA, finish.
+struct V2VNodes {
+  using Teacher = flow::function_node<Gated, BranchPtr>;
+  using Ema = flow::multifunction_node<UpdatePtr, std::tuple<UpdatePtr, Token>>;
+  using Finish = flow::multifunction_node<UpdatePtr, std::tuple<flow::continue_msg, Token>>;
+
+  V2VNodes(flow::graph& graph, V2VRunner& run, const V2VGraphOptions& options)
+      // Draws in step order from the run's generator (one at a time: the dataset is stateful).
+      : source(graph, [&run](tbb::flow_control& c) { return run.draw(c); }),
+        limit(graph, options.max_clips_in_flight),
+        after_ema(graph, &step_of_clip, &step_of_token),
+        // Each branch takes one step at a time (the gate admits one step anyway).
+        forward(graph, flow::serial,
+                [&run](const Gated& g) { return run.teacher(g, V2VNode::kTeacherForward); }),
+        backward(graph, flow::serial,
+                 [&run](const Gated& g) { return run.teacher(g, V2VNode::kTeacherBackward); }),
+        by_clip(graph, &key_of_branch, &key_of_branch),
+        // ST-CFM, student update, EMA and log run one step at a time, in step order.
+        st_cfm(graph, flow::serial,
+               [&run](const BranchPair& p) { return run.targets(std::get<0>(p), std::get<1>(p)); }),
+        fvp_only(graph, flow::serial,
+                 [&run](const BranchPtr& f) { return run.targets(f, nullptr); }),
+        after_finish(graph, &step_of_targets, &step_of_token),
+        student(graph, flow::serial, [&run](const ReadyUpdate& r) { return run.student(r); }),
+        ema(graph, flow::serial,
+            [&run](const UpdatePtr& u, Ema::output_ports_type& out) {
+              run.ema(u);
+              std::get<0>(out).try_put(u);
+              std::get<1>(out).try_put(Token{u->clip->step + 1});
+            }),
+        finish(graph, flow::serial, [&run](const UpdatePtr& u, Finish::output_ports_type& out) {
+          run.finish(u);
+          std::get<0>(out).try_put(flow::continue_msg());
+          std::get<1>(out).try_put(Token{u->clip->step + 1});
+        }) {}
+
+  // Without ST-CFM there is no BVP branch: the FVP teacher alone gives the targets.
+  void connect(bool with_bvp) {
+    flow::make_edge(source, limit);
+    flow::make_edge(limit, flow::input_port<0>(after_ema));
+    flow::make_edge(after_ema, forward);
+    if (with_bvp) {
+      flow::make_edge(after_ema, backward);
+      flow::make_edge(forward, flow::input_port<0>(by_clip));
+      flow::make_edge(backward, flow::input_port<1>(by_clip));
+      flow::make_edge(by_clip, st_cfm);
+      flow::make_edge(st_cfm, flow::input_port<0>(after_finish));
+    } else {
+      flow::make_edge(forward, fvp_only);
+      flow::make_edge(fvp_only, flow::input_port<0>(after_finish));
+    }
+    flow::make_edge(after_finish, student);
+    flow::make_edge(student, ema);
+    flow::make_edge(flow::output_port<0>(ema), finish);
+    flow::make_edge(flow::output_port<1>(ema), flow::input_port<1>(after_ema));
+    flow::make_edge(flow::output_port<0>(finish), limit.decrementer());
+    flow::make_edge(flow::output_port<1>(finish), flow::input_port<1>(after_finish));
+  }
+
+  flow::input_node<ClipPtr> source;
+  flow::limiter_node<ClipPtr> limit;
+  flow::join_node<Gated, flow::key_matching<int64_t>> after_ema;
+  Teacher forward;
+  Teacher backward;
+  flow::join_node<BranchPair, flow::key_matching<int64_t>> by_clip;
+  flow::function_node<BranchPair, TargetsPtr> st_cfm;
+  flow::function_node<BranchPtr, TargetsPtr> fvp_only;
+  flow::join_node<ReadyUpdate, flow::key_matching<int64_t>> after_finish;
+  flow::function_node<ReadyUpdate, UpdatePtr> student;
+  Ema ema;
+  Finish finish;
+};
+
+}  // namespace
+
 void run_v2v_graph(stages::TrainingSteps& steps, const V2VGraphOptions& options) {
   validate(steps, options);
-  const bool with_bvp = !steps.trainer().options().no_stcfm;
   const int threads = options.threads > 0 ? options.threads : at::get_num_threads();
   const IntraOpThreads caller(threads);  // restores the caller's count (and the default) after
   tbb::task_group_context context;
   V2VRunner run(steps, options, threads, context);
   flow::graph graph(context);
-  using Teacher = flow::function_node<Gated, BranchPtr>;
-  using Ema = flow::multifunction_node<UpdatePtr, std::tuple<UpdatePtr, Token>>;
-  using Finish = flow::multifunction_node<UpdatePtr, std::tuple<flow::continue_msg, Token>>;
-
-  // Draws in step order from the run's generator (one at a time: the dataset is stateful).
-  flow::input_node<ClipPtr> source(graph, [&](tbb::flow_control& c) { return run.draw(c); });
-  flow::limiter_node<ClipPtr> limit(graph, options.max_clips_in_flight);
-  flow::join_node<Gated, flow::key_matching<int64_t>> after_ema(graph, &step_of_clip,
-                                                                &step_of_token);
-  // Each branch takes one step at a time (the gate admits one step anyway).
-  Teacher forward(graph, flow::serial,
-                  [&](const Gated& g) { return run.teacher(g, V2VNode::kTeacherForward); });
-  Teacher backward(graph, flow::serial,
-                   [&](const Gated& g) { return run.teacher(g, V2VNode::kTeacherBackward); });
-  flow::join_node<BranchPair, flow::key_matching<int64_t>> by_clip(graph, &key_of_branch,
-                                                                   &key_of_branch);
-  // ST-CFM, student update, EMA and log run one step at a time, in step order.
-  flow::function_node<BranchPair, TargetsPtr> st_cfm(graph, flow::serial, [&](const BranchPair& p) {
-    return run.targets(std::get<0>(p), std::get<1>(p));
-  });
-  flow::function_node<BranchPtr, TargetsPtr> fvp_only(
-      graph, flow::serial, [&](const BranchPtr& f) { return run.targets(f, nullptr); });
-  flow::join_node<ReadyUpdate, flow::key_matching<int64_t>> after_finish(graph, &step_of_targets,
-                                                                         &step_of_token);
-  flow::function_node<ReadyUpdate, UpdatePtr> student(
-      graph, flow::serial, [&](const ReadyUpdate& r) { return run.student(r); });
-  Ema ema(graph, flow::serial, [&](const UpdatePtr& u, Ema::output_ports_type& out) {
-    run.ema(u);
-    std::get<0>(out).try_put(u);
-    std::get<1>(out).try_put(Token{u->clip->step + 1});
-  });
-  Finish finish(graph, flow::serial, [&](const UpdatePtr& u, Finish::output_ports_type& out) {
-    run.finish(u);
-    std::get<0>(out).try_put(flow::continue_msg());
-    std::get<1>(out).try_put(Token{u->clip->step + 1});
-  });
-
-  flow::make_edge(source, limit);
-  flow::make_edge(limit, flow::input_port<0>(after_ema));
-  flow::make_edge(after_ema, forward);
-  if (with_bvp) {
-    flow::make_edge(after_ema, backward);
-    flow::make_edge(forward, flow::input_port<0>(by_clip));
-    flow::make_edge(backward, flow::input_port<1>(by_clip));
-    flow::make_edge(by_clip, st_cfm);
-    flow::make_edge(st_cfm, flow::input_port<0>(after_finish));
-  } else {
-    flow::make_edge(forward, fvp_only);
-    flow::make_edge(fvp_only, flow::input_port<0>(after_finish));
-  }
-  flow::make_edge(after_finish, student);
-  flow::make_edge(student, ema);
-  flow::make_edge(flow::output_port<0>(ema), finish);
-  flow::make_edge(flow::output_port<1>(ema), flow::input_port<1>(after_ema));
-  flow::make_edge(flow::output_port<0>(finish), limit.decrementer());
-  flow::make_edge(flow::output_port<1>(finish), flow::input_port<1>(after_finish));
-
+  V2VNodes nodes(graph, run, options);
+  nodes.connect(/*with_bvp=*/!steps.trainer().options().no_stcfm);
   run.begin();
-  flow::input_port<1>(after_ema).try_put(Token{run.first_step() + 1});
-  flow::input_port<1>(after_finish).try_put(Token{run.first_step() + 1});
-  source.activate();
+  flow::input_port<1>(nodes.after_ema).try_put(Token{run.first_step() + 1});
+  flow::input_port<1>(nodes.after_finish).try_put(Token{run.first_step() + 1});
+  nodes.source.activate();
   run.wait(graph);
 }
 

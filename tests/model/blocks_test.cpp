@@ -117,6 +117,20 @@ TEST(TemporalFusion, IdentityAtInitialisation) {
   EXPECT_TRUE(torch::equal(fusion->forward(h, other), h));
 }
 
+TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
+  torch::manual_seed(11);
+  TemporalFusion fusion(16, 4);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& parameter : fusion->parameters()) parameter.normal_(0.0, 0.3);
+  }
+  const torch::Tensor h = torch::randn({1, 16, 6, 10});
+  const torch::Tensor other = torch::randn({1, 16, 6, 10});
+  const torch::Tensor reference = fusion->forward(h, other);  // gradients on: the concatenation
+  torch::NoGradGuard no_grad;
+  EXPECT_LT((fusion->forward(h, other) - reference).abs().max().item<double>(), 1e-5);
+}
+
 TEST(TemporalFusion, ChannelAttentionGateFollowsPooledStatistics) {
   ChannelAttention attention(4, 2);
   const torch::Tensor x = torch::randn({1, 4, 3, 3});

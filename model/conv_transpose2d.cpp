@@ -1,5 +1,7 @@
 #include "model/conv_transpose2d.h"
 
+#include <ATen/record_function.h>
+
 namespace tistsl::model {
 
 namespace F = torch::nn::functional;
@@ -9,6 +11,7 @@ namespace F = torch::nn::functional;
 // on each side, tap 3 + a - 2r sits at index 4 + a - 2r.
 torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
                                       const torch::Tensor& bias) {
+  RECORD_FUNCTION(kPhasedTransposeScope, std::vector<c10::IValue>({input}));
   TORCH_CHECK(weight.dim() == 4 && weight.size(2) == 4 && weight.size(3) == 4,
               "conv_transpose2d_k4s2p1 needs a 4x4 kernel, got ", weight.sizes());
   const torch::Tensor padded = F::pad(weight, F::PadFuncOptions({1, 1, 1, 1}));  // [I,O,6,6]

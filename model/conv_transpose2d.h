@@ -9,6 +9,11 @@
 
 namespace tistsl::model {
 
+// The name under which conv_transpose2d_k4s2p1 records itself (ATen's RecordFunction): its
+// direct convolution computes 9 taps per phase of which 4 are the transposed convolution's, so
+// an arithmetic count scales the convolutions inside it by 4/9 (stages/network/op_profiler.cpp).
+inline constexpr char kPhasedTransposeScope[] = "tistsl::conv_transpose2d_k4s2p1";
+
 // Same result as torch::conv_transpose2d(input, weight, bias, 2, 1):
 // input [B,I,H,W], weight [I,O,4,4], bias [O] or undefined -> [B,O,2H,2W].
 torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,

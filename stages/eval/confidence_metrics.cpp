@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "stages/eval/keyed_fields.h"
+
 namespace tistsl::stages {
 
 namespace {
@@ -81,11 +83,7 @@ double auroc(const std::vector<double>& scores, const std::vector<bool>& positiv
 namespace {
 
 // One entry per statistic, in the order of confidence_keys(), as kMetrics in disparity_metrics.cpp.
-struct ConfidenceEntry {
-  const char* key;
-  double ConfidenceValues::*field;
-};
-constexpr std::array<ConfidenceEntry, 4> kConfidenceStatistics = {
+constexpr std::array<KeyedField<ConfidenceValues>, 4> kConfidenceStatistics = {
     {{"confidence_auroc", &ConfidenceValues::auroc},
      {"confidence_mean", &ConfidenceValues::mean},
      {"confidence_low_pct", &ConfidenceValues::low_pct},
@@ -94,19 +92,12 @@ constexpr std::array<ConfidenceEntry, 4> kConfidenceStatistics = {
 }  // namespace
 
 const std::array<const char*, 4>& confidence_keys() {
-  static const std::array<const char*, 4> keys = [] {
-    std::array<const char*, 4> names{};
-    for (std::size_t i = 0; i < names.size(); ++i) names[i] = kConfidenceStatistics[i].key;
-    return names;
-  }();
+  static const std::array<const char*, 4> keys = keys_of(kConfidenceStatistics);
   return keys;
 }
 
 double& confidence_value(ConfidenceValues& values, std::size_t key) {
-  if (key >= kConfidenceStatistics.size()) {
-    throw std::out_of_range("confidence key " + std::to_string(key) + " is not in 0..3");
-  }
-  return values.*kConfidenceStatistics[key].field;
+  return field_of(kConfidenceStatistics, values, key, "confidence");
 }
 
 double confidence_value(const ConfidenceValues& values, std::size_t key) {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "stages/eval/keyed_fields.h"
+
 namespace tistsl::stages {
 
 namespace {
@@ -79,11 +81,7 @@ namespace {
 
 // One entry per metric, in the order of metric_keys(): its key in JSON, CSV and reports, and its
 // field. A new metric is a field of MetricValues, its computation here and one entry.
-struct MetricEntry {
-  const char* key;
-  double MetricValues::*field;
-};
-constexpr std::array<MetricEntry, 6> kMetrics = {
+constexpr std::array<KeyedField<MetricValues>, 6> kMetrics = {
     {{"EPE_px", &MetricValues::epe_px},
      {"bad3_pct", &MetricValues::bad3_pct},
      {"TEPE_px", &MetricValues::tepe_px},
@@ -94,19 +92,12 @@ constexpr std::array<MetricEntry, 6> kMetrics = {
 }  // namespace
 
 const std::array<const char*, 6>& metric_keys() {
-  static const std::array<const char*, 6> keys = [] {
-    std::array<const char*, 6> names{};
-    for (std::size_t i = 0; i < kMetrics.size(); ++i) names[i] = kMetrics[i].key;
-    return names;
-  }();
+  static const std::array<const char*, 6> keys = keys_of(kMetrics);
   return keys;
 }
 
 double& metric_value(MetricValues& values, std::size_t key) {
-  if (key >= kMetrics.size()) {
-    throw std::out_of_range("metric key " + std::to_string(key) + " is not in 0..5");
-  }
-  return values.*kMetrics[key].field;
+  return field_of(kMetrics, values, key, "metric");
 }
 
 double metric_value(const MetricValues& values, std::size_t key) {

@@ -6,9 +6,12 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <stdexcept>
+
+#include "model/conv_transpose2d.h"
 
 namespace tistsl::stages {
 
@@ -23,6 +26,7 @@ namespace {
 
 std::atomic<OpProfiler::State*> active{nullptr};
 thread_local int convolution_depth = 0;
+thread_local int phased_transpose_depth = 0;  // inside model::conv_transpose2d_k4s2p1
 
 struct Started : at::ObserverContext {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
@@ -76,8 +80,13 @@ bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution";
 }
 
+bool is_phased_transpose(const char* name) {
+  return std::strcmp(name, model::kPhasedTransposeScope) == 0;
+}
+
 std::unique_ptr<at::ObserverContext> on_start(const at::RecordFunction& fn) {
   if (is_convolution(fn.name())) ++convolution_depth;
+  if (is_phased_transpose(fn.name())) ++phased_transpose_depth;
   return std::make_unique<Started>();
 }
 
@@ -88,13 +97,16 @@ void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
                                                        static_cast<Started*>(context)->start)
                              .count();
   const std::string name = fn.name();
+  if (is_phased_transpose(fn.name())) --phased_transpose_depth;
   double flop = 0;
   std::string shape;
   if (is_convolution(name)) {
     // Only the outermost convolution counts: aten::convolution calls mkldnn_convolution.
     const auto outputs = fn.outputs();
     if (--convolution_depth == 0 && !outputs.empty() && outputs[0].isTensor()) {
-      flop = convolution_flop(fn, outputs[0].toTensor());
+      // The transposed convolution's own arithmetic, not the zero taps of its phases.
+      flop = convolution_flop(fn, outputs[0].toTensor()) *
+             (phased_transpose_depth > 0 ? 4.0 / 9.0 : 1.0);
       if (flop > 0) shape = convolution_key(fn);
     }
   } else if (name == "aten::bmm" && convolution_depth == 0) {

@@ -115,8 +115,10 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
                                    Trace* trace) {
   ContextFeatures raw = cnet->forward(image, options_.n_gru_layers);
   for (size_t i = 0; i < raw.hidden.size(); ++i) {
-    // The recurrent state stays fp32 under autocast: bf16 rounding would accumulate over the
-    // iterations (the GRU update h + z (q - h) promotes to the state's type).
+    // The recurrent state starts fp32 under autocast, and IP keeps it so: bf16 rounding would
+    // accumulate over the iterations (the GRU update is computed in the state's type). In FVP and
+    // BVP the fusion's 1x1 convolution returns it in bf16; an fp32 cast there changed the EPE and
+    // TEPE of 7 target videos by under 1e-4 px and cost 3-5% of a frame, so it is not made.
     encoding.net.push_back(at_least_float32(torch::tanh(raw.hidden[i])));
     const torch::Tensor zqr =
         context_zqr_convs[i]->as<nn::Conv2d>()->forward(torch::relu(raw.context[i]));

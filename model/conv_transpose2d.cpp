@@ -15,14 +15,13 @@ torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::T
   TORCH_CHECK(weight.dim() == 4 && weight.size(2) == 4 && weight.size(3) == 4,
               "conv_transpose2d_k4s2p1 needs a 4x4 kernel, got ", weight.sizes());
   const torch::Tensor padded = F::pad(weight, F::PadFuncOptions({1, 1, 1, 1}));  // [I,O,6,6]
+  const auto options = torch::TensorOptions().dtype(torch::kLong).device(weight.device());
+  const torch::Tensor taps[2] = {torch::tensor({4, 2, 0}, options),
+                                 torch::tensor({5, 3, 1}, options)};  // phase 0, phase 1
   std::vector<torch::Tensor> phases;
   for (int64_t a = 0; a < 2; ++a) {
-    for (int64_t b = 0; b < 2; ++b) {
-      const auto taps = [&](int64_t phase) {
-        return torch::tensor({4 + phase, 2 + phase, phase}, torch::kLong).to(weight.device());
-      };
-      phases.push_back(padded.index_select(2, taps(a)).index_select(3, taps(b)));  // [I,O,3,3]
-    }
+    const torch::Tensor rows = padded.index_select(2, taps[a]);
+    for (int64_t b = 0; b < 2; ++b) phases.push_back(rows.index_select(3, taps[b]));  // [I,O,3,3]
   }
   // [4,I,O,3,3] -> [O,4,I,3,3] -> [4O,I,3,3]: output channel o * 4 + (a * 2 + b), the order
   // pixel_shuffle reads.

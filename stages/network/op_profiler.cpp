@@ -64,16 +64,9 @@ double bmm_flop(const at::RecordFunction& fn) {
   return 2.0 * static_cast<double>(a.size(0) * a.size(1) * a.size(2) * b.size(2));
 }
 
-std::string sizes_text(c10::IntArrayRef sizes) {
-  std::string text = "[";
-  for (size_t i = 0; i < sizes.size(); ++i) text += (i ? "," : "") + std::to_string(sizes[i]);
-  return text + "]";
-}
-
 std::string convolution_key(const at::RecordFunction& fn) {
   const auto inputs = fn.inputs();
-  return "conv " + sizes_text(inputs[0].toTensor().sizes()) + " * " +
-         sizes_text(inputs[1].toTensor().sizes());
+  return c10::str("conv ", inputs[0].toTensor().sizes(), " * ", inputs[1].toTensor().sizes());
 }
 
 bool is_convolution(const std::string& name) {

@@ -1,5 +1,6 @@
 #include "model/weight_storage.h"
 
+#include <filesystem>
 #include <stdexcept>
 
 #include "model/safetensors.h"
@@ -103,6 +104,46 @@ void convert_weight_file(const std::string& in, const std::string& out, WeightSt
   SafetensorsFile file = read_safetensors(in);
   const auto encoded = encode_weights(decode_weights(file.tensors, in), storage);
   file.metadata["weight_storage"] = weight_storage_name(storage);
+  write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
+}
+
+std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, torch::Tensor>& a,
+                                                   const std::map<std::string, torch::Tensor>& b,
+                                                   double weight, const std::string& b_name) {
+  if (!(weight >= 0.0 && weight <= 1.0)) {
+    throw std::invalid_argument("blend weight must be in [0, 1], got " + std::to_string(weight));
+  }
+  const auto fail = [&](const std::string& rule) {
+    throw std::runtime_error("weights '" + b_name + "': " + rule);
+  };
+  if (a.size() != b.size()) {
+    fail("holds " + std::to_string(b.size()) + " tensors, the weights it is blended with " +
+         std::to_string(a.size()) + " (not the same architecture)");
+  }
+  std::map<std::string, torch::Tensor> blended;
+  for (const auto& [key, x] : a) {
+    const auto it = b.find(key);
+    if (it == b.end()) fail("has no tensor '" + key + "' (not the same architecture)");
+    const torch::Tensor& y = it->second;
+    if (!x.sizes().equals(y.sizes()))
+      fail("'" + key + "' has another shape (not the same architecture)");
+    blended[key] = x.is_floating_point()
+                       ? torch::lerp(x.to(torch::kFloat32), y.to(torch::kFloat32), weight)
+                       : x;
+  }
+  return blended;
+}
+
+void blend_weight_files(const std::string& in, const std::string& other, double weight,
+                        const std::string& out, WeightStorage storage) {
+  SafetensorsFile file = read_safetensors(in);
+  const SafetensorsFile partner = read_safetensors(other);
+  const auto blended = blend_weights(decode_weights(file.tensors, in),
+                                     decode_weights(partner.tensors, other), weight, other);
+  const auto encoded = encode_weights(blended, storage);
+  file.metadata["weight_storage"] = weight_storage_name(storage);
+  file.metadata["blended_with"] = std::filesystem::path(other).filename().string();
+  file.metadata["blend_weight"] = std::to_string(weight);
   write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
 }
 

@@ -45,4 +45,17 @@ std::map<std::string, torch::Tensor> decode_weights(
 // decode_weights do.
 void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage);
 
+// Weight-space blending (as in WiSE-FT, Wortsman et al., CVPR 2022): (1 - weight) * a + weight * b
+// for every floating tensor, a's for every integer tensor. `a` and `b` must hold the same keys
+// with the same shapes; throws std::runtime_error("weights 'B_NAME': ...") naming the first
+// difference, std::invalid_argument for a weight outside [0, 1].
+std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, torch::Tensor>& a,
+                                                   const std::map<std::string, torch::Tensor>& b,
+                                                   double weight, const std::string& b_name);
+
+// convert_weight_file with `in` blended toward `other` first: `in`'s metadata, plus
+// "blended_with" (other's file name) and "blend_weight".
+void blend_weight_files(const std::string& in, const std::string& other, double weight,
+                        const std::string& out, WeightStorage storage);
+
 }  // namespace tistsl::model

@@ -65,5 +65,51 @@ TEST(ConvertCommand, BadStorageIsOneErrorLineAndWritesNothing) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(ConvertCommand, BlendIsTheWeightedMeanOfTwoNetworksParameterByParameter) {
+  const fs::path dir = tistsl::testing::scratch_dir("convert_command_blend");
+  torch::manual_seed(12);
+  model::TisStereo a(model::TisOptions::small());
+  model::TisStereo b(model::TisOptions::small());
+  const std::string fa = (dir / "a.safetensors").string();
+  const std::string fb = (dir / "b.safetensors").string();
+  model::save_weights(*a, fa);
+  model::save_weights(*b, fb);
+  const std::string out = (dir / "blend.safetensors").string();
+  const CommandResult run = run_tistsl("convert --in " + fa + " --out " + out +
+                                       " --storage f32 --blend " + fb + " --blend-weight 0.25");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("blended 0.25 toward " + fb), std::string::npos) << run.output;
+  model::TisStereo blended(model::TisOptions::small());
+  model::load_weights(*blended, out);
+  const auto pa = a->named_parameters();
+  const auto pb = b->named_parameters();
+  double worst = 0.0, moved = 0.0;
+  for (const auto& item : blended->named_parameters()) {
+    const torch::Tensor expected = 0.75 * pa[item.key()] + 0.25 * pb[item.key()];
+    worst = std::max(worst, (item.value() - expected).abs().max().item<double>());
+    moved = std::max(moved, (item.value() - pa[item.key()]).abs().max().item<double>());
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(moved, 1e-3);  // the blend is not just a copy of --in
+}
+
+TEST(ConvertCommand, BlendingAnotherArchitectureIsOneErrorLineAndWritesNothing) {
+  const fs::path dir = tistsl::testing::scratch_dir("convert_command_blend_bad");
+  model::TisStereo small(model::TisOptions::small());
+  model::TisStereo official(model::TisOptions{});
+  const std::string fs_small = (dir / "small.safetensors").string();
+  const std::string fs_official = (dir / "official.safetensors").string();
+  model::save_weights(*small, fs_small);
+  model::save_weights(*official, fs_official);
+  const std::string out = (dir / "out.safetensors").string();
+  const CommandResult run =
+      run_tistsl("convert --in " + fs_small + " --out " + out + " --blend " + fs_official);
+  EXPECT_NE(run.status, 0);
+  EXPECT_EQ(run.output.rfind("error: weights '" + fs_official + "': ", 0), 0u) << run.output;
+  EXPECT_NE(run.output.find("not the same architecture"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find('\n'), run.output.size() - 1) << run.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace tistsl::tools

@@ -12,17 +12,24 @@ namespace tistsl::tools {
 namespace {
 
 struct ConvertOptions {
-  std::string in, out, storage = "int8";
+  std::string in, out, storage = "int8", blend;
+  double blend_weight = 0.1;
 };
 
 void run_convert(const ConvertOptions& o) {
   const model::WeightStorage storage = model::parse_weight_storage(o.storage);
-  model::convert_weight_file(o.in, o.out, storage);
+  if (o.blend.empty()) {
+    model::convert_weight_file(o.in, o.out, storage);
+  } else {
+    model::blend_weight_files(o.in, o.blend, o.blend_weight, o.out, storage);
+  }
   const auto mb = [](const std::string& path) {
     return static_cast<double>(std::filesystem::file_size(path)) / 1e6;
   };
   std::cout << "wrote " << o.out << " (" << o.storage << ", " << mb(o.out) << " MB; " << o.in
-            << " is " << mb(o.in) << " MB)\n";
+            << " is " << mb(o.in) << " MB)";
+  if (!o.blend.empty()) std::cout << ", blended " << o.blend_weight << " toward " << o.blend;
+  std::cout << "\n";
 }
 
 }  // namespace
@@ -34,8 +41,17 @@ void add_convert_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   command->add_option("--out", options->out, "weights to write (atomically)")->required();
-  command->add_option("--storage", options->storage,
-                      "f32 | f16 | int8 (per-output-channel int8 convolution weights)")
+  command
+      ->add_option("--storage", options->storage,
+                   "f32 | f16 | int8 (per-output-channel int8 convolution weights)")
+      ->capture_default_str();
+  command
+      ->add_option("--blend", options->blend,
+                   "weights of the same architecture to blend toward: (1 - w) * in + w * blend "
+                   "(e.g. the source model, to give back some of what fine-tuning forgot)")
+      ->check(CLI::ExistingFile);
+  command->add_option("--blend-weight", options->blend_weight, "w, in [0, 1]")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   command->callback([options] { run_convert(*options); });
 }

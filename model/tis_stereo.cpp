@@ -72,21 +72,48 @@ TisStereoImpl::TisStereoImpl(TisOptions options) : options_(std::move(options)) 
   }
 }
 
+TisStereoImpl::PairFeatures TisStereoImpl::pair_features(const torch::Tensor& image1,
+                                                         const torch::Tensor& image2) {
+  PairFeatures pair;
+  if (torch::GradMode::is_enabled() || is_training()) {
+    pair.features_left = feature->forward(image1);
+    std::vector<torch::Tensor> features_right = feature->forward(image2);
+    pair.stem_2x = stem_2->forward(image1);
+    pair.features_left[0] = torch::cat({pair.features_left[0], stem_4->forward(pair.stem_2x)}, 1);
+    features_right[0] =
+        torch::cat({features_right[0], stem_4->forward(stem_2->forward(image2))}, 1);
+    pair.match_left = desc->forward(conv->forward(pair.features_left[0]));
+    pair.match_right = desc->forward(conv->forward(features_right[0]));
+    return pair;
+  }
+  // At inference both views pass the shared layers as one batch: each layer's weights
+  // (BatchNorm folded in per call) are prepared once, and every convolution has twice the work.
+  // The same per-sample arithmetic (BatchNorm2d in eval mode, InstanceNorm per sample); training
+  // keeps the official two passes.
+  const int64_t n = image1.size(0);
+  const torch::Tensor images = torch::cat({image1, image2}, 0);
+  std::vector<torch::Tensor> features = feature->forward(images);
+  const torch::Tensor stem_2x = stem_2->forward(images);
+  features[0] = torch::cat({features[0], stem_4->forward(stem_2x)}, 1);
+  const torch::Tensor match = desc->forward(conv->forward(features[0]));
+  pair.stem_2x = stem_2x.narrow(0, 0, n);
+  for (const torch::Tensor& level : features) pair.features_left.push_back(level.narrow(0, 0, n));
+  pair.match_left = match.narrow(0, 0, n);
+  pair.match_right = match.narrow(0, n, n);
+  return pair;
+}
+
 FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tensor& right,
                                     Outputs outputs, Trace* trace) {
   check_pair(left, right);
   const torch::Tensor image1 = normalise(left, memory_format_);
   const torch::Tensor image2 = normalise(right, memory_format_);
-  std::vector<torch::Tensor> features_left = feature->forward(image1);
-  std::vector<torch::Tensor> features_right = feature->forward(image2);
   FrameEncoding encoding;
-  encoding.stem_2x = stem_2->forward(image1);
-  features_left[0] = torch::cat({features_left[0], stem_4->forward(encoding.stem_2x)}, 1);
-  features_right[0] = torch::cat({features_right[0], stem_4->forward(stem_2->forward(image2))}, 1);
-  const torch::Tensor match_left = desc->forward(conv->forward(features_left[0]));
-  const torch::Tensor match_right = desc->forward(conv->forward(features_right[0]));
+  const PairFeatures pair = pair_features(image1, image2);
+  encoding.stem_2x = pair.stem_2x;
+  const std::vector<torch::Tensor>& features_left = pair.features_left;
   torch::Tensor volume =
-      build_gwc_volume(match_left, match_right, options_.disparity_bins(), /*groups=*/8);
+      build_gwc_volume(pair.match_left, pair.match_right, options_.disparity_bins(), /*groups=*/8);
   volume = corr_feature_att->forward(corr_stem->forward(volume), features_left[0]);
   const torch::Tensor gev = cost_agg->forward(volume, features_left);
   // [B,1,D,H,W] -> [B,D,H,W], softmax over disparity
@@ -99,11 +126,11 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   }
   encode_context(image1, encoding, trace);
   encoding.geo = std::make_shared<const CombinedGeoEncodingVolume>(
-      at_least_float32(match_left), at_least_float32(match_right), at_least_float32(gev),
+      at_least_float32(pair.match_left), at_least_float32(pair.match_right), at_least_float32(gev),
       options_.corr_radius, options_.corr_levels);
   if (trace != nullptr) {
     trace->features_left = features_left;
-    trace->match_left = match_left;
+    trace->match_left = pair.match_left;
     trace->attended_volume = volume;
     trace->geo_encoding_volume = gev;
     trace->init_disp = encoding.init_disp;

@@ -140,6 +140,13 @@ class TisStereoImpl : public torch::nn::Module {
   torch::nn::ModuleList fusion{nullptr};  // TemporalFusion per GRU level, 0 = 1/4
 
  private:
+  // What the two views' shared layers give: the left view's feature pyramid (1/4 level with the
+  // stem's channels), the left 1/2 stem, and both views' matching descriptors.
+  struct PairFeatures {
+    std::vector<torch::Tensor> features_left;
+    torch::Tensor stem_2x, match_left, match_right;
+  };
+  PairFeatures pair_features(const torch::Tensor& image1, const torch::Tensor& image2);
   torch::Tensor upsample_disp(const torch::Tensor& disp, const torch::Tensor& mask_features,
                               const torch::Tensor& stem_2x);
   void encode_context(const torch::Tensor& image, FrameEncoding& encoding, Trace* trace);

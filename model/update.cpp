@@ -13,6 +13,31 @@ nn::Conv2d make_conv(int64_t in, int64_t out, int64_t kernel) {
   return nn::Conv2d(nn::Conv2dOptions(in, out, kernel).padding(kernel / 2));
 }
 
+// conv(x) for a 3x3, padding-1 convolution with one output channel, without gradients: oneDNN
+// runs that shape at ~20 GFLOP/s (a tenth of its rate with many outputs), so the 9 taps are one
+// [C -> 9] 1x1 product, summed over their 3x3 shifts in fp32. out(y,x) = sum over (i,j) of
+// w[:,i,j] . x(y+i-1, x+j-1) = sum of tap (i,j), padded by 1, read at (y+i, x+j).
+torch::Tensor one_output_conv3x3(nn::Conv2dImpl& conv, const torch::Tensor& x) {
+  TORCH_CHECK(conv.weight.size(0) == 1 && conv.weight.size(2) == 3 && conv.weight.size(3) == 3,
+              "one_output_conv3x3 needs a [1,C,3,3] weight, got ", conv.weight.sizes());
+  const int64_t h = x.size(2), w = x.size(3);
+  // [1,C,3,3] -> [9,C,1,1], tap k = 3i + j
+  const torch::Tensor taps_weight = conv.weight[0].permute({1, 2, 0}).reshape({9, -1, 1, 1});
+  const torch::Tensor taps = at_least_float32(
+      torch::conv2d(x, taps_weight.contiguous(conv.weight.suggest_memory_format())));
+  const torch::Tensor padded = torch::constant_pad_nd(taps, {1, 1, 1, 1});
+  torch::Tensor out =
+      conv.bias.defined()
+          ? conv.bias.to(taps.scalar_type()).view({1, 1, 1, 1}).expand({x.size(0), 1, h, w}).clone()
+          : torch::zeros({x.size(0), 1, h, w}, taps.options());
+  for (int64_t i = 0; i < 3; ++i) {
+    for (int64_t j = 0; j < 3; ++j) {
+      out.add_(padded.narrow(1, 3 * i + j, 1).narrow(2, i, h).narrow(3, j, w));
+    }
+  }
+  return out;
+}
+
 // A one-channel tensor is contiguous in both layouts, and torch::cat then falls back to NCHW for
 // the whole result: give it channels-last strides (same memory) when its partner has them.
 torch::Tensor in_layout_of(const torch::Tensor& x, const torch::Tensor& like) {
@@ -85,7 +110,9 @@ DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) {
-  return conv2->forward(conv1->forward(x).relu_());
+  const torch::Tensor hidden = conv1->forward(x).relu_();
+  if (torch::GradMode::is_enabled()) return conv2->forward(hidden);
+  return one_output_conv3x3(*conv2, hidden);
 }
 
 UpdateBlockImpl::UpdateBlockImpl(const std::vector<int64_t>& dims, int64_t levels,

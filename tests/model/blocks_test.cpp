@@ -131,6 +131,36 @@ TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
   EXPECT_LT((fusion->forward(h, other) - reference).abs().max().item<double>(), 1e-5);
 }
 
+TEST(DispHead, InferenceTapsMatchTheConvolution) {
+  torch::manual_seed(13);
+  DispHead head(24, 32);
+  const torch::Tensor x = torch::randn({2, 24, 9, 11});
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const torch::Tensor input = x.contiguous(format);
+    const torch::Tensor reference = head->forward(input);  // gradients on: the 3x3 convolution
+    torch::NoGradGuard no_grad;
+    const torch::Tensor got = head->forward(input);
+    ASSERT_EQ(got.sizes(), reference.sizes());
+    EXPECT_LT((got - reference).abs().max().item<double>(), 1e-5);
+    EXPECT_GT(reference.abs().max().item<double>(), 1e-2);  // not a comparison of zeros
+  }
+}
+
+TEST(TisStereo, InferenceEncodesBothViewsAsOneBatchWithTheSameResult) {
+  torch::manual_seed(14);
+  TisStereo network(TisOptions::small());
+  network->eval();
+  const torch::Tensor left = torch::rand({1, 3, 64, 96}) * 255;
+  const torch::Tensor right = torch::roll(left, -3, 3);
+  // Gradients on: the official two passes; off: one batch of both views (and BatchNorm folded).
+  const FrameEncoding two = network->encode(left, right, Outputs::kInference);
+  torch::NoGradGuard no_grad;
+  const FrameEncoding one = network->encode(left, right, Outputs::kInference);
+  EXPECT_LT((one.init_disp - two.init_disp).abs().max().item<double>(), 1e-4);
+  EXPECT_LT((one.stem_2x - two.stem_2x).abs().max().item<double>(), 1e-4);
+  EXPECT_GT(two.init_disp.abs().max().item<double>(), 1e-3);
+}
+
 TEST(TemporalFusion, ChannelAttentionGateFollowsPooledStatistics) {
   ChannelAttention attention(4, 2);
   const torch::Tensor x = torch::randn({1, 4, 3, 3});

@@ -12,18 +12,9 @@ namespace tistsl::stages {
 
 namespace {
 
-std::string describe(const cv::Mat& map) {
-  if (map.empty()) return "an empty map";
-  return cv::typeToString(map.type()) + " " + std::to_string(map.cols) + "x" +
-         std::to_string(map.rows);
-}
-
 void require_frame(const cv::Mat& map, const cv::Mat& ground_truth, const std::string& name) {
   require_disparity_map(map, name);
-  if (map.size() != ground_truth.size()) {
-    throw std::invalid_argument(name + " is " + describe(map) + " but ground truth is " +
-                                describe(ground_truth) + "; they must have one size");
-  }
+  require_same_size(map, ground_truth, name, "ground truth");
 }
 
 std::string position(int x, int y) {
@@ -83,29 +74,42 @@ double auroc(const std::vector<double>& scores, const std::vector<bool>& positiv
 namespace {
 
 // One entry per statistic, in the order of confidence_keys(), as kMetrics in disparity_metrics.cpp.
-constexpr std::array<KeyedField<ConfidenceValues>, 4> kConfidenceStatistics = {
-    {{"confidence_auroc", &ConfidenceValues::auroc},
-     {"confidence_mean", &ConfidenceValues::mean},
-     {"confidence_low_pct", &ConfidenceValues::low_pct},
-     {"error_gt1px_pct", &ConfidenceValues::error_pct}}};
+constexpr KeyedTable<ConfidenceValues, 4> kConfidenceStatistics(
+    "confidence", {{{"confidence_auroc", &ConfidenceValues::auroc},
+                    {"confidence_mean", &ConfidenceValues::mean},
+                    {"confidence_low_pct", &ConfidenceValues::low_pct},
+                    {"error_gt1px_pct", &ConfidenceValues::error_pct}}});
 
 }  // namespace
 
-const std::array<const char*, 4>& confidence_keys() {
-  static const std::array<const char*, 4> keys = keys_of(kConfidenceStatistics);
-  return keys;
-}
-
+const std::array<const char*, 4>& confidence_keys() { return kConfidenceStatistics.keys(); }
 double& confidence_value(ConfidenceValues& values, std::size_t key) {
-  return field_of(kConfidenceStatistics, values, key, "confidence");
+  return kConfidenceStatistics.value(values, key);
 }
-
 double confidence_value(const ConfidenceValues& values, std::size_t key) {
-  return confidence_value(const_cast<ConfidenceValues&>(values), key);
+  return kConfidenceStatistics.value(values, key);
 }
 
 ConfidenceAccumulator::ConfidenceAccumulator(ConfidenceOptions options)
     : options_(options), positives_(kLevels, 0), negatives_(kLevels, 0) {}
+
+// Calls visit(prediction, ground truth, confidence, x, y) for every pixel whose ground truth is
+// valid, in row order.
+template <typename Visit>
+void ConfidenceAccumulator::for_each_valid_pixel(const cv::Mat& prediction,
+                                                 const cv::Mat& ground_truth,
+                                                 const cv::Mat& confidence, Visit&& visit) const {
+  for (int y = 0; y < ground_truth.rows; ++y) {
+    const float* g = ground_truth.ptr<float>(y);
+    const float* d = prediction.ptr<float>(y);
+    const float* w = confidence.ptr<float>(y);
+    for (int x = 0; x < ground_truth.cols; ++x) {
+      if (valid_ground_truth(g[x], options_.min_disparity, options_.max_disparity)) {
+        visit(d[x], g[x], w[x], x, y);
+      }
+    }
+  }
+}
 
 void ConfidenceAccumulator::add(const cv::Mat& prediction, const cv::Mat& ground_truth,
                                 const cv::Mat& confidence) {
@@ -114,44 +118,34 @@ void ConfidenceAccumulator::add(const cv::Mat& prediction, const cv::Mat& ground
   require_frame(confidence, ground_truth, "confidence");
   require_valid_values(prediction, ground_truth, confidence);
   const double top = kLevels - 1;
-  for (int y = 0; y < ground_truth.rows; ++y) {
-    const float* g = ground_truth.ptr<float>(y);
-    const float* d = prediction.ptr<float>(y);
-    const float* w = confidence.ptr<float>(y);
-    for (int x = 0; x < ground_truth.cols; ++x) {
-      if (!valid_ground_truth(g[x], options_.min_disparity, options_.max_disparity)) continue;
-      const bool positive = std::abs(static_cast<double>(d[x]) - g[x]) > options_.error_threshold;
-      // Score 1 - W in ascending bins: level 65535 - round(W * 65535), computed from W so 8- and
-      // 16-bit values land on their exact level.
-      const auto level = static_cast<std::size_t>(top - std::nearbyint(w[x] * top));
-      ++(positive ? positives_ : negatives_)[level];
-      sum_ += w[x];
-      low_ += w[x] < 0.5f;
-      ++pixels_;
-    }
-  }
+  for_each_valid_pixel(
+      prediction, ground_truth, confidence, [&](float d, float g, float w, int, int) {
+        const bool positive = std::abs(static_cast<double>(d) - g) > options_.error_threshold;
+        // Score 1 - W in ascending bins: level 65535 - round(W * 65535), computed from W so 8- and
+        // 16-bit values land on their exact level.
+        const auto level = static_cast<std::size_t>(top - std::nearbyint(w * top));
+        ++(positive ? positives_ : negatives_)[level];
+        sum_ += w;
+        low_ += w < 0.5f;
+        ++pixels_;
+      });
 }
 
 // A separate pass before any count changes, so a rejected frame leaves the accumulator as it was.
 void ConfidenceAccumulator::require_valid_values(const cv::Mat& prediction,
                                                  const cv::Mat& ground_truth,
                                                  const cv::Mat& confidence) const {
-  for (int y = 0; y < ground_truth.rows; ++y) {
-    const float* g = ground_truth.ptr<float>(y);
-    const float* d = prediction.ptr<float>(y);
-    const float* w = confidence.ptr<float>(y);
-    for (int x = 0; x < ground_truth.cols; ++x) {
-      if (!valid_ground_truth(g[x], options_.min_disparity, options_.max_disparity)) continue;
-      if (!std::isfinite(d[x])) {
-        throw std::invalid_argument("prediction is not finite at " + position(x, y) +
-                                    " where the ground truth is valid");
-      }
-      if (!(w[x] >= 0.0f && w[x] <= 1.0f)) {  // NaN fails too
-        throw std::invalid_argument("confidence must be finite and within [0, 1], got " +
-                                    std::to_string(w[x]) + " at " + position(x, y));
-      }
-    }
-  }
+  for_each_valid_pixel(
+      prediction, ground_truth, confidence, [](float d, float, float w, int x, int y) {
+        if (!std::isfinite(d)) {
+          throw std::invalid_argument("prediction is not finite at " + position(x, y) +
+                                      " where the ground truth is valid");
+        }
+        if (!(w >= 0.0f && w <= 1.0f)) {  // NaN fails too
+          throw std::invalid_argument("confidence must be finite and within [0, 1], got " +
+                                      std::to_string(w) + " at " + position(x, y));
+        }
+      });
 }
 
 ConfidenceValues ConfidenceAccumulator::values() const {

@@ -75,6 +75,9 @@ class ConfidenceAccumulator {
  private:
   void require_valid_values(const cv::Mat& prediction, const cv::Mat& ground_truth,
                             const cv::Mat& confidence) const;
+  template <typename Visit>
+  void for_each_valid_pixel(const cv::Mat& prediction, const cv::Mat& ground_truth,
+                            const cv::Mat& confidence, Visit&& visit) const;
 
   ConfidenceOptions options_;
   std::vector<std::uint64_t> positives_;  // per score level 65535 - round(W * 65535)

@@ -15,14 +15,6 @@ std::string describe(const cv::Mat& map) {
          std::to_string(map.rows);
 }
 
-void require_same_size(const cv::Mat& a, const cv::Mat& b, const std::string& name_a,
-                       const std::string& name_b) {
-  if (a.size() != b.size()) {
-    throw std::invalid_argument(name_a + " is " + describe(a) + " but " + name_b + " is " +
-                                describe(b) + "; they must have one size");
-  }
-}
-
 void require_finite(float value, int x, int y, const std::string& name) {
   if (!std::isfinite(value)) {
     throw std::invalid_argument(name + " is not finite at (" + std::to_string(x) + ", " +
@@ -81,27 +73,28 @@ namespace {
 
 // One entry per metric, in the order of metric_keys(): its key in JSON, CSV and reports, and its
 // field. A new metric is a field of MetricValues, its computation here and one entry.
-constexpr std::array<KeyedField<MetricValues>, 6> kMetrics = {
-    {{"EPE_px", &MetricValues::epe_px},
-     {"bad3_pct", &MetricValues::bad3_pct},
-     {"TEPE_px", &MetricValues::tepe_px},
-     {"TEPE_bad3_pct", &MetricValues::tepe_bad3_pct},
-     {"TEPE_r", &MetricValues::tepe_r},
-     {"TEPE_r_bad100_pct", &MetricValues::tepe_r_bad100_pct}}};
+constexpr KeyedTable<MetricValues, 6> kMetrics(
+    "metric", {{{"EPE_px", &MetricValues::epe_px},
+                {"bad3_pct", &MetricValues::bad3_pct},
+                {"TEPE_px", &MetricValues::tepe_px},
+                {"TEPE_bad3_pct", &MetricValues::tepe_bad3_pct},
+                {"TEPE_r", &MetricValues::tepe_r},
+                {"TEPE_r_bad100_pct", &MetricValues::tepe_r_bad100_pct}}});
 
 }  // namespace
 
-const std::array<const char*, 6>& metric_keys() {
-  static const std::array<const char*, 6> keys = keys_of(kMetrics);
-  return keys;
-}
-
-double& metric_value(MetricValues& values, std::size_t key) {
-  return field_of(kMetrics, values, key, "metric");
-}
-
+const std::array<const char*, 6>& metric_keys() { return kMetrics.keys(); }
+double& metric_value(MetricValues& values, std::size_t key) { return kMetrics.value(values, key); }
 double metric_value(const MetricValues& values, std::size_t key) {
-  return metric_value(const_cast<MetricValues&>(values), key);
+  return kMetrics.value(values, key);
+}
+
+void require_same_size(const cv::Mat& a, const cv::Mat& b, const std::string& name_a,
+                       const std::string& name_b) {
+  if (a.size() != b.size()) {
+    throw std::invalid_argument(name_a + " is " + describe(a) + " but " + name_b + " is " +
+                                describe(b) + "; they must have one size");
+  }
 }
 
 void require_disparity_map(const cv::Mat& map, const std::string& name) {

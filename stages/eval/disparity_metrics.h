@@ -91,5 +91,8 @@ inline bool valid_ground_truth(float g, float min_disparity, float max_disparity
 
 // Throws std::invalid_argument("NAME must be a non-empty CV_32FC1 map, got ...") otherwise.
 void require_disparity_map(const cv::Mat& map, const std::string& name);
+// Throws std::invalid_argument("NAME_A is ... but NAME_B is ...; they must have one size").
+void require_same_size(const cv::Mat& a, const cv::Mat& b, const std::string& name_a,
+                       const std::string& name_b);
 
 }  // namespace tistsl::stages

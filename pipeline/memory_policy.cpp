@@ -23,8 +23,11 @@ constexpr std::size_t kHugePage = 2 << 20;
 // Mapped bytes beyond 1.125x the peak of live ones that the cache keeps before it unmaps. With a
 // single huge page of slack, a frame whose tensor sizes vary (GRU levels, encoder stages) kept
 // evicting blocks it needed again: ~115 fresh mappings per 256x320 frame, each faulting its pages
-// in (the GRU update at 1/4 took 2 ms instead of 0.1 ms).
-constexpr std::size_t kTrimSlack = std::size_t{64} << 20;
+// in (the GRU update at 1/4 took 2 ms instead of 0.1 ms). With 64 MiB, 256x320 frames still
+// remapped 1.5 to 12 blocks each (both presets, fp32 and bf16), and a fresh huge-page mapping can
+// stall in compaction: one 3D convolution took 21 ms instead of 4.4. With 128 MiB none does, for
+// 2-5% of a frame; at 1024x1280 the peak resident set grows by ~65 MB (docs/speed.md).
+constexpr std::size_t kTrimSlack = std::size_t{128} << 20;
 
 // Sizes round up to 64 KiB, or to whole huge pages from 2 MiB on, so tensors of nearly equal
 // size share blocks.

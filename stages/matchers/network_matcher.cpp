@@ -20,7 +20,7 @@ class NetworkMatcher : public MatcherStage {
                  std::string summary)
       : network_(std::move(network)),
         options_(options),
-        device_(parse_device(options.device)),
+        device_(torch_device(options.device)),
         precision_(resolve_precision(options.precision, device_)),
         summary_(std::move(summary)) {
     if (options.iters < 1) {
@@ -73,7 +73,7 @@ NetworkMatcherOptions network_matcher_options_from(const StageOptions& s) {
   o.random_weights = s.get_bool("random_weights", false);
   o.preset = s.get("preset");
   o.iters = s.get_int("iters", o.iters);
-  o.device = s.get("device", o.device);
+  if (s.contains("device")) o.device = parse_device_choice(s.get("device"));
   if (s.contains("precision")) o.precision = parse_precision_choice(s.get("precision"));
   o.temporal =
       parse_inference_mode(s.get("mode", "fvp"), "stage option 'mode'") != InferenceMode::kImage;
@@ -89,7 +89,7 @@ std::unique_ptr<MatcherStage> create_network_matcher(model::TisStereo network,
 }
 
 std::unique_ptr<MatcherStage> create_network_matcher(const NetworkMatcherOptions& o) {
-  const torch::Device device = parse_device(o.device);  // fail before loading anything
+  const torch::Device device = torch_device(o.device);  // fail before loading anything
   if (o.weights.empty() && !o.random_weights) {
     throw std::invalid_argument("no weights given: pass --weights FILE (or --random-weights)");
   }

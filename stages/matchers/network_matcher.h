@@ -8,6 +8,7 @@
 #include <string>
 
 #include "stages/matchers/inference_mode.h"
+#include "stages/network/device_choice.h"
 #include "stages/network/precision_choice.h"
 #include "stages/stage.h"
 
@@ -18,7 +19,7 @@ struct NetworkMatcherOptions {
   bool random_weights = false;  // smoke runs without a checkpoint (output is meaningless)
   std::string preset;           // architecture; empty = inferred from the weights file
   int64_t iters = 12;           // GRU iterations at inference (paper: 12)
-  std::string device = "cpu";   // "cpu" | "cuda" | "cuda:N"
+  DeviceChoice device;          // cpu | cuda | cuda:N
   PrecisionChoice precision = Precision::kFloat32;  // nullopt = auto (network/precision.h)
   bool temporal = true;  // FVP: each frame fuses the states of the frame before; false = IP
   // TisOptions::temporal_filter / temporal_filter_px instead of the weights' own; -1 = theirs.

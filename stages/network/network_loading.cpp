@@ -90,16 +90,19 @@ model::TisOptions options_from_weights(const std::string& path) {
   return options_from_weights(model::read_safetensors(path), path);
 }
 
-torch::Device parse_device(const std::string& name) {
-  if (name == "cpu") return torch::kCPU;
-  if (name.rfind("cuda", 0) == 0) {
-    if (!torch::cuda::is_available()) {
-      throw std::invalid_argument("--device " + name +
-                                  ": this LibTorch build has no CUDA or no GPU is visible");
-    }
-    return torch::Device(name);
+torch::Device torch_device(const DeviceChoice& device) {
+  if (!device.gpu()) return torch::kCPU;
+  if (!torch::cuda::is_available()) {
+    throw std::invalid_argument("--device " + device_choice_name(device) +
+                                ": this LibTorch build has no CUDA or no GPU is visible");
   }
-  throw std::invalid_argument("--device must be cpu, cuda or cuda:N, got '" + name + "'");
+  return device.index < 0
+             ? torch::Device(torch::kCUDA)
+             : torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(device.index));
+}
+
+torch::Device parse_device(const std::string& name) {
+  return torch_device(parse_device_choice(name));
 }
 
 LoadedNetwork load_network(const std::string& path, const std::string& preset,

@@ -10,6 +10,7 @@
 
 #include "model/safetensors.h"
 #include "model/tis_stereo.h"
+#include "stages/network/device_choice.h"
 
 namespace tistsl::stages {
 
@@ -42,7 +43,10 @@ std::map<std::string, std::string> architecture_metadata(const model::TisOptions
 // first that does): for metadata and stage options.
 std::string exact_number_text(double value);
 
-// "cpu", "cuda", "cuda:N" -> a device this build can use; throws std::invalid_argument otherwise.
+// The torch::Device of `device` where this build can use it; throws std::invalid_argument
+// "--device cuda: this LibTorch build has no CUDA or no GPU is visible" otherwise.
+torch::Device torch_device(const DeviceChoice& device);
+// parse_device_choice, then torch_device: for the text that stage options and configs carry.
 torch::Device parse_device(const std::string& name);
 
 }  // namespace tistsl::stages

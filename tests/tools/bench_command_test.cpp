@@ -61,5 +61,15 @@ TEST(BenchCommand, RejectsTheOfflineMode) {
       << bad.output;
 }
 
+// --device is read once, as the flag is parsed, by the same rule in every command that has it.
+TEST(BenchCommand, BadDeviceIsOneErrorLineInEveryCommand) {
+  for (const std::string command : {"bench" + kSmallSynthetic, std::string("bench model"),
+                                    std::string("infer --out /nonexistent/never")}) {
+    const CommandResult bad = run_tistsl(command + " --device tpu");
+    EXPECT_NE(bad.status, 0) << command;
+    EXPECT_EQ(bad.output, "error: --device must be cpu, cuda or cuda:N, got 'tpu'\n") << command;
+  }
+}
+
 }  // namespace
 }  // namespace tistsl::tools

@@ -84,7 +84,7 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
 void run_bench_model(const BenchModelOptions& o) {
   validate(o);
   pipeline::ThreadBudget budget(o.threads);
-  const torch::Device device = stages::parse_device(o.device);
+  const torch::Device device = stages::torch_device(o.device);
   const stages::Precision precision = stages::resolve_precision(o.precision, device);
   torch::manual_seed(0);
   model::TisStereo network(model::TisOptions::preset(o.preset));
@@ -139,7 +139,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"precision", stages::precision_name(precision)},
                         {"preset", o.preset},
                         {"layout", o.nchw ? "nchw" : "channels_last"},
-                        {"device", o.device},
+                        {"device", stages::device_choice_name(o.device)},
                         {"threads", budget.threads()},
                         {"reps", o.reps},
                         {"median_s", median_s},
@@ -164,7 +164,7 @@ void add_bench_model_command(CLI::App& bench) {
                   " (fvp: a stream)");
   add_precision_option(command, o->precision);
   command->add_option("--preset", o->preset, "official | small")->capture_default_str();
-  command->add_option("--device", o->device, "cpu | cuda | cuda:N")->capture_default_str();
+  add_device_option(command, o->device);
   command->add_option("--threads", o->threads, "threads (0 = all cores)")->capture_default_str();
   command->add_option("--reps", o->reps, "timed passes after one warm-up")->capture_default_str();
   command->add_flag("--json", o->json, "print one JSON object");

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "stages/matchers/inference_mode.h"
+#include "stages/network/device_choice.h"
 #include "stages/network/precision_choice.h"
 
 namespace tistsl::tools {
@@ -18,7 +19,7 @@ struct BenchModelOptions {
   stages::InferenceMode mode = stages::InferenceMode::kImage;
   stages::PrecisionChoice precision = stages::Precision::kFloat32;  // nullopt = auto
   std::string preset = "official";
-  std::string device = "cpu";
+  stages::DeviceChoice device;
   int threads = 2;
   int reps = 5;          // timed forward passes after one warm-up
   bool json = false;     // one JSON object instead of a table

@@ -155,7 +155,7 @@ nlohmann::json run_json(const InferOptions& o, const pipeline::InferencePlan& pl
             {"iters", o.network.iters},
             {"precision", stages::precision_choice_name(o.network.precision)},
             {"precision_reason", o.network.precision_reason},
-            {"device", o.network.device},
+            {"device", stages::device_choice_name(o.network.device)},
             {"weights", o.network.weights},
             {"preset", o.network.preset}}},
           {"stages", {{"transforms", plan.transforms}, {"post", post}, {"sinks", sinks}}},

@@ -33,6 +33,14 @@ void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
       ->default_str(stages::precision_choice_name(precision));
 }
 
+void add_device_option(CLI::App* c, stages::DeviceChoice& device) {
+  c->add_option_function<std::string>(
+       "--device",
+       [&device](const std::string& name) { device = stages::parse_device_choice(name); },
+       "cpu | cuda | cuda:N")
+      ->default_str(stages::device_choice_name(device));
+}
+
 void add_iters_option(CLI::App* c, int64_t& iters, const std::string& default_text) {
   c->add_option_function<int64_t>(
        "--iters",
@@ -62,7 +70,7 @@ void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& c
   add_mode_option(c, f.mode, choices.modes, choices.modes_reason);
   add_iters_option(c, f.iters, "12; 6 with --mode fvp");
   add_precision_option(c, f.precision);
-  c->add_option("--device", f.device, "cpu | cuda | cuda:N")->capture_default_str();
+  add_device_option(c, f.device);
   c->add_option("--temporal-filter", f.temporal_filter,
                 "tis FVP/BVP: the temporal filter's weight, 0..1 (0 = the paper's modes; default: "
                 "the weights' own)");
@@ -89,7 +97,7 @@ MatcherFlags resolve_matcher_flags(MatcherFlags f) {
   if (f.matcher == "auto") f.matcher = (!f.weights.empty() || f.random_weights) ? "tis" : "sgbm";
   f.precision_reason = "requested";
   if (!f.precision) {
-    const bool gpu = f.device.rfind("cuda", 0) == 0;
+    const bool gpu = f.device.gpu();
     const stages::Precision precision =
         stages::resolve_precision(f.precision, gpu ? torch::Device(torch::kCUDA) : torch::kCPU);
     f.precision = precision;
@@ -106,7 +114,7 @@ stages::StageOptions matcher_stage_options(const MatcherFlags& f) {
                                {"preset", f.preset},
                                {"iters", std::to_string(f.iters)},
                                {"precision", stages::precision_choice_name(f.precision)},
-                               {"device", f.device},
+                               {"device", stages::device_choice_name(f.device)},
                                {"mode", stages::inference_mode_name(f.mode)}};
   // Only when given, so that the weights' own values stay the default.
   const auto exact = stages::exact_number_text;

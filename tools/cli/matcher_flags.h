@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "stages/matchers/inference_mode.h"
+#include "stages/network/device_choice.h"
 #include "stages/network/precision_choice.h"
 #include "stages/stage.h"
 
@@ -21,7 +22,7 @@ struct MatcherFlags {
   stages::InferenceMode mode = stages::InferenceMode::kForward;  // as the command allows
   int64_t iters = 0;                  // GRU iterations; 0 = default_iters(mode)
   stages::PrecisionChoice precision;  // nullopt = auto; resolved: fp32 or bf16
-  std::string device = "cpu";         // cpu | cuda | cuda:N
+  stages::DeviceChoice device;        // cpu | cuda | cuda:N
   // TisOptions::temporal_filter / temporal_filter_px for this run; -1 = the weights' own.
   double temporal_filter = -1;
   double temporal_filter_px = -1;
@@ -47,6 +48,9 @@ void add_mode_option(CLI::App* command, stages::InferenceMode& mode,
 
 // Declares --precision: fp32 | bf16 | auto (nullopt), read as it is parsed.
 void add_precision_option(CLI::App* command, stages::PrecisionChoice& precision);
+
+// Declares --device: cpu | cuda | cuda:N, read with stages::parse_device_choice as it is parsed.
+void add_device_option(CLI::App* command, stages::DeviceChoice& device);
 
 // Declares --iters, GRU iterations, a positive integer (checked as it is parsed, with the one
 // error line "--iters must be >= 1, got 0"); `default_text` is shown as its default.

@@ -55,7 +55,7 @@ InferOptions infer_options(const ProtocolConfig& c, const ProtocolMethod& m,
   o.network.mode = stages::parse_inference_mode(m.mode, "method '" + m.name + "' mode");
   o.network.iters = m.iters > 0 ? m.iters : c.inference.iters;
   o.network.precision = stages::parse_precision_choice(c.inference.precision);
-  o.network.device = c.inference.device;
+  o.network.device = stages::parse_device_choice(c.inference.device);
   o.threads = c.inference.threads;
   o.post = m.post;
   o.transforms = m.transforms;

@@ -99,9 +99,8 @@ TEST(NetworkMatcher, RejectsMissingWeightsAndBadOptions) {
   o.iters = 0;
   EXPECT_THROW(create_network_matcher(o), std::invalid_argument);
   o.iters = 1;
-  o.device = "tpu";
-  EXPECT_THROW(create_network_matcher(o), std::invalid_argument);
-  o.device = "cpu";
+  EXPECT_THROW(network_matcher_options_from(StageOptions{{"device", "tpu"}}),
+               std::invalid_argument);
   o.weights = "/nonexistent.safetensors";
   o.random_weights = false;
   o.preset = "";

@@ -9,6 +9,8 @@
 #include "model/weights.h"
 #include "stages/io/image_file.h"
 #include "stages/matchers/network_matcher.h"
+#include "stages/network/device_choice.h"
+#include "stages/network/network_loading.h"
 #include "tests/test_paths.h"
 
 namespace tistsl::stages {
@@ -27,6 +29,27 @@ TEST(Precision, ParsesNamesAndRejectsOthers) {
 }
 
 // auto follows the hardware: bf16 on a GPU, on this CPU only with native bf16 instructions.
+TEST(DeviceChoice, ParsesNamesOnceAndRejectsOthersWithOneRule) {
+  for (const std::string name : {"cpu", "cuda", "cuda:0", "cuda:12"}) {
+    EXPECT_EQ(device_choice_name(parse_device_choice(name)), name);
+  }
+  EXPECT_FALSE(parse_device_choice("cpu").gpu());
+  EXPECT_EQ(parse_device_choice("cuda:3").index, 3);
+  EXPECT_EQ(parse_device_choice("cuda").index, -1);
+  for (const std::string bad : {"tpu", "", "CPU", "cuda:", "cuda:x", "cuda:-1", "cuda:1a"}) {
+    try {
+      parse_device_choice(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "--device must be cpu, cuda or cuda:N, got '" + bad + "'");
+    }
+  }
+  EXPECT_EQ(torch_device(DeviceChoice{}), torch::Device(torch::kCPU));
+  if (!torch::cuda::is_available()) {
+    EXPECT_THROW(torch_device(parse_device_choice("cuda")), std::invalid_argument);
+  }
+}
+
 TEST(Precision, AutoIsBf16WhereTheDeviceHasItNatively) {
   EXPECT_EQ(parse_precision("auto", torch::kCPU),
             native_bf16(torch::kCPU) ? Precision::kBFloat16 : Precision::kFloat32);

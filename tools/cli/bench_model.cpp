@@ -79,6 +79,39 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
   }
 }
 
+struct ProfiledPasses {
+  double gflop = 0;                               // of one pass (a fused one when streaming)
+  std::vector<stages::OpStat> ops, convolutions;  // with --profile
+};
+
+// The passes before the timed ones: the warm-up counts the arithmetic (when streaming, a second
+// pass counts a fused frame, since the first skips fusion); with --profile a warm pass lists the
+// operators, and one more the convolution shapes (recording shapes costs a little per operator).
+template <typename Run>
+ProfiledPasses profile_passes(Run& run_once, bool stream, bool profile) {
+  ProfiledPasses passes;
+  {
+    stages::OpProfiler profiler(/*count_flop=*/true);
+    run_once();
+    if (stream) {
+      profiler.reset();
+      run_once();
+    }
+    passes.gflop = profiler.flop() / 1e9;
+  }
+  if (profile) {
+    {
+      stages::OpProfiler profiler(/*count_flop=*/false);
+      run_once();
+      passes.ops = profiler.stats();
+    }
+    stages::OpProfiler profiler(/*count_flop=*/true);
+    run_once();
+    passes.convolutions = profiler.convolution_stats();
+  }
+  return passes;
+}
+
 }  // namespace
 
 void run_bench_model(const BenchModelOptions& o) {
@@ -103,27 +136,7 @@ void run_bench_model(const BenchModelOptions& o) {
     if (stream) state = std::move(frame.state);
     stages::synchronize(device);
   };
-  double gflop = 0;
-  {
-    stages::OpProfiler profiler(/*count_flop=*/true);  // the warm-up pass counts the arithmetic
-    run_once();
-    if (stream) {  // the first frame skips fusion; count a fused one
-      profiler.reset();
-      run_once();
-    }
-    gflop = profiler.flop() / 1e9;
-  }
-  std::vector<stages::OpStat> ops, convolutions;
-  if (o.profile) {  // a warm pass: the first one also builds oneDNN's kernels
-    stages::OpProfiler profiler(/*count_flop=*/false);
-    run_once();
-    ops = profiler.stats();
-  }
-  if (o.profile) {  // recording the shapes costs a little time per operator: a pass of its own
-    stages::OpProfiler profiler(/*count_flop=*/true);
-    run_once();
-    convolutions = profiler.convolution_stats();
-  }
+  const ProfiledPasses passes = profile_passes(run_once, stream, o.profile);
   std::vector<double> times;
   for (int r = 0; r < o.reps; ++r) {
     const auto start = Clock::now();
@@ -145,11 +158,11 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"median_s", median_s},
                         {"times_s", times},
                         {"peak_rss_mb", pipeline::peak_rss_mb()},
-                        {"gflop", gflop},
-                        {"network_gflops", gflop / median_s},
+                        {"gflop", passes.gflop},
+                        {"network_gflops", passes.gflop / median_s},
                         {"reference_conv_gflops", reference},
-                        {"conv_throughput_fraction", gflop / median_s / reference}};
-  print_report(out, ops, convolutions, o);
+                        {"conv_throughput_fraction", passes.gflop / median_s / reference}};
+  print_report(out, passes.ops, passes.convolutions, o);
 }
 
 void add_bench_model_command(CLI::App& bench) {

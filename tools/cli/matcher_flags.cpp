@@ -25,20 +25,29 @@ void add_mode_option(CLI::App* c, stages::InferenceMode& mode,
       ->default_str(stages::inference_mode_name(mode));
 }
 
-void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
+namespace {
+
+// A flag whose text becomes a typed value as it is parsed: `parse` throws the flag's one error
+// line, `name` gives the default's text back.
+template <typename Value, typename Parse, typename Name>
+void add_typed_option(CLI::App* c, const std::string& flag, Value& value, Parse parse, Name name,
+                      const std::string& help) {
   c->add_option_function<std::string>(
-       "--precision",
-       [&precision](const std::string& name) { precision = stages::parse_precision_choice(name); },
-       "fp32 | bf16 | auto (bf16 where the device has it natively)")
-      ->default_str(stages::precision_choice_name(precision));
+       flag, [&value, parse](const std::string& text) { value = parse(text); }, help)
+      ->default_str(name(value));
+}
+
+}  // namespace
+
+void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
+  add_typed_option(c, "--precision", precision, stages::parse_precision_choice,
+                   stages::precision_choice_name,
+                   "fp32 | bf16 | auto (bf16 where the device has it natively)");
 }
 
 void add_device_option(CLI::App* c, stages::DeviceChoice& device) {
-  c->add_option_function<std::string>(
-       "--device",
-       [&device](const std::string& name) { device = stages::parse_device_choice(name); },
-       "cpu | cuda | cuda:N")
-      ->default_str(stages::device_choice_name(device));
+  add_typed_option(c, "--device", device, stages::parse_device_choice, stages::device_choice_name,
+                   "cpu | cuda | cuda:N");
 }
 
 void add_iters_option(CLI::App* c, int64_t& iters, const std::string& default_text) {

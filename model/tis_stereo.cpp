@@ -96,7 +96,7 @@ TisStereoImpl::PairFeatures TisStereoImpl::pair_features(const torch::Tensor& im
   const torch::Tensor stem_2x = stem_2->forward(images);
   features[0] = torch::cat({features[0], stem_4->forward(stem_2x)}, 1);
   const torch::Tensor match = desc->forward(conv->forward(features[0]));
-  pair.stem_2x = stem_2x.narrow(0, 0, n);
+  pair.stem_2x = stem_2x.narrow(0, 0, n).clone();  // the right half is not kept for refinement
   for (const torch::Tensor& level : features) pair.features_left.push_back(level.narrow(0, 0, n));
   pair.match_left = match.narrow(0, 0, n);
   pair.match_right = match.narrow(0, n, n);

@@ -1,6 +1,8 @@
 #include "model/weight_storage.h"
 
 #include <filesystem>
+#include <iomanip>
+#include <sstream>
 #include <stdexcept>
 
 #include "model/safetensors.h"
@@ -143,7 +145,9 @@ void blend_weight_files(const std::string& in, const std::string& other, double 
   const auto encoded = encode_weights(blended, storage);
   file.metadata["weight_storage"] = weight_storage_name(storage);
   file.metadata["blended_with"] = std::filesystem::path(other).filename().string();
-  file.metadata["blend_weight"] = std::to_string(weight);
+  std::ostringstream weight_text;
+  weight_text << std::setprecision(15) << weight;  // 0.1 as "0.1", 1e-7 as "1e-07"
+  file.metadata["blend_weight"] = weight_text.str();
   write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
 }
 

@@ -33,8 +33,10 @@ inline DeviceChoice parse_device_choice(const std::string& name) {
   if (name == "cuda") return {DeviceChoice::Kind::kCuda, -1};
   const std::string prefix = "cuda:";
   const std::string digits = name.rfind(prefix, 0) == 0 ? name.substr(prefix.size()) : "";
-  bool number = !digits.empty() && digits.size() <= 4;
+  // N <= 127: LibTorch holds a device index in 8 bits.
+  bool number = !digits.empty() && digits.size() <= 3;
   for (const char c : digits) number = number && std::isdigit(static_cast<unsigned char>(c));
+  number = number && std::stoi(digits) <= 127;
   if (!number) {
     throw std::invalid_argument("--device must be cpu, cuda or cuda:N, got '" + name + "'");
   }

@@ -150,15 +150,19 @@ TEST(TisStereo, InferenceEncodesBothViewsAsOneBatchWithTheSameResult) {
   torch::manual_seed(14);
   TisStereo network(TisOptions::small());
   network->eval();
-  const torch::Tensor left = torch::rand({1, 3, 64, 96}) * 255;
+  const torch::Tensor left = torch::rand({2, 3, 64, 96}) * 255;  // two pairs: halves stay apart
   const torch::Tensor right = torch::roll(left, -3, 3);
-  // Gradients on: the official two passes; off: one batch of both views (and BatchNorm folded).
-  const FrameEncoding two = network->encode(left, right, Outputs::kInference);
-  torch::NoGradGuard no_grad;
-  const FrameEncoding one = network->encode(left, right, Outputs::kInference);
-  EXPECT_LT((one.init_disp - two.init_disp).abs().max().item<double>(), 1e-4);
-  EXPECT_LT((one.stem_2x - two.stem_2x).abs().max().item<double>(), 1e-4);
-  EXPECT_GT(two.init_disp.abs().max().item<double>(), 1e-3);
+  for (const bool channels_last : {false, true}) {
+    network->set_channels_last(channels_last);
+    // Gradients on: the official two passes; off: one batch of both views (BatchNorm folded).
+    const FrameEncoding two = network->encode(left, right, Outputs::kInference);
+    torch::NoGradGuard no_grad;
+    const FrameEncoding one = network->encode(left, right, Outputs::kInference);
+    EXPECT_LT((one.init_disp - two.init_disp).abs().max().item<double>(), 1e-4) << channels_last;
+    EXPECT_LT((one.stem_2x - two.stem_2x).abs().max().item<double>(), 1e-4) << channels_last;
+    EXPECT_LT((one.net[0] - two.net[0]).abs().max().item<double>(), 1e-4) << channels_last;
+    EXPECT_GT(two.init_disp.abs().max().item<double>(), 1e-3);
+  }
 }
 
 TEST(TemporalFusion, ChannelAttentionGateFollowsPooledStatistics) {

@@ -109,6 +109,12 @@ TEST(ConvertCommand, BlendingAnotherArchitectureIsOneErrorLineAndWritesNothing) 
   EXPECT_NE(run.output.find("not the same architecture"), std::string::npos) << run.output;
   EXPECT_EQ(run.output.find('\n'), run.output.size() - 1) << run.output;
   EXPECT_FALSE(fs::exists(out));
+  const CommandResult alone = run_tistsl("convert --in " + fs_small + " --out " + out +
+                                         " --blend-weight 0.5");  // a weight without --blend
+  EXPECT_NE(alone.status, 0);
+  EXPECT_NE(alone.output.find("--blend-weight requires --blend"), std::string::npos)
+      << alone.output;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace

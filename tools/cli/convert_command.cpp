@@ -45,12 +45,14 @@ void add_convert_command(CLI::App& app) {
       ->add_option("--storage", options->storage,
                    "f32 | f16 | int8 (per-output-channel int8 convolution weights)")
       ->capture_default_str();
-  command
-      ->add_option("--blend", options->blend,
-                   "weights of the same architecture to blend toward: (1 - w) * in + w * blend "
-                   "(e.g. the source model, to give back some of what fine-tuning forgot)")
-      ->check(CLI::ExistingFile);
+  CLI::Option* blend =
+      command
+          ->add_option("--blend", options->blend,
+                       "weights of the same architecture to blend toward: (1 - w) * in + w * blend "
+                       "(e.g. the source model, to give back some of what fine-tuning forgot)")
+          ->check(CLI::ExistingFile);
   command->add_option("--blend-weight", options->blend_weight, "w, in [0, 1]")
+      ->needs(blend)
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   command->callback([options] { run_convert(*options); });

@@ -30,13 +30,14 @@ TEST(Precision, ParsesNamesAndRejectsOthers) {
 
 // auto follows the hardware: bf16 on a GPU, on this CPU only with native bf16 instructions.
 TEST(DeviceChoice, ParsesNamesOnceAndRejectsOthersWithOneRule) {
-  for (const std::string name : {"cpu", "cuda", "cuda:0", "cuda:12"}) {
+  for (const std::string name : {"cpu", "cuda", "cuda:0", "cuda:12", "cuda:127"}) {
     EXPECT_EQ(device_choice_name(parse_device_choice(name)), name);
   }
   EXPECT_FALSE(parse_device_choice("cpu").gpu());
   EXPECT_EQ(parse_device_choice("cuda:3").index, 3);
   EXPECT_EQ(parse_device_choice("cuda").index, -1);
-  for (const std::string bad : {"tpu", "", "CPU", "cuda:", "cuda:x", "cuda:-1", "cuda:1a"}) {
+  for (const std::string bad :
+       {"tpu", "", "CPU", "cuda:", "cuda:x", "cuda:-1", "cuda:1a", "cuda:128", "cuda:0001"}) {
     try {
       parse_device_choice(bad);
       ADD_FAILURE() << "accepted '" << bad << "'";

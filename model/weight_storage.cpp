@@ -102,11 +102,21 @@ std::map<std::string, torch::Tensor> decode_weights(
   return state;
 }
 
-void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage) {
-  SafetensorsFile file = read_safetensors(in);
-  const auto encoded = encode_weights(decode_weights(file.tensors, in), storage);
+namespace {
+
+// Writes float32 `state` to `out` under `storage`, with `file`'s metadata and "weight_storage".
+void write_weight_file(SafetensorsFile& file, const std::map<std::string, torch::Tensor>& state,
+                       WeightStorage storage, const std::string& out) {
+  const auto encoded = encode_weights(state, storage);
   file.metadata["weight_storage"] = weight_storage_name(storage);
   write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
+}
+
+}  // namespace
+
+void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage) {
+  SafetensorsFile file = read_safetensors(in);
+  write_weight_file(file, decode_weights(file.tensors, in), storage, out);
 }
 
 std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, torch::Tensor>& a,
@@ -142,13 +152,11 @@ void blend_weight_files(const std::string& in, const std::string& other, double 
   const SafetensorsFile partner = read_safetensors(other);
   const auto blended = blend_weights(decode_weights(file.tensors, in),
                                      decode_weights(partner.tensors, other), weight, other);
-  const auto encoded = encode_weights(blended, storage);
-  file.metadata["weight_storage"] = weight_storage_name(storage);
   file.metadata["blended_with"] = std::filesystem::path(other).filename().string();
   std::ostringstream weight_text;
   weight_text << std::setprecision(15) << weight;  // 0.1 as "0.1", 1e-7 as "1e-07"
   file.metadata["blend_weight"] = weight_text.str();
-  write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
+  write_weight_file(file, blended, storage, out);
 }
 
 }  // namespace tistsl::model

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "stages/datasets/open_dataset.h"
+#include "stages/matchers/matcher_choice.h"
 #include "stages/matchers/network_matcher.h"
 #include "stages/matchers/sgbm_matcher.h"
 #include "stages/post/post_stages.h"
@@ -76,11 +77,13 @@ void register_sources(StageRegistry& r) {
 }
 
 void register_matchers(StageRegistry& r) {
-  r.add_matcher("tis", "TiS-TSL network (IGEV-Stereo + temporal fusion), IP or streaming FVP",
+  r.add_matcher(stages::kNetworkMatcherName,
+                "TiS-TSL network (IGEV-Stereo + temporal fusion), IP or streaming FVP",
                 [](const StageOptions& o) {
                   return stages::create_network_matcher(stages::network_matcher_options_from(o));
                 });
-  r.add_matcher("sgbm", "OpenCV semi-global matching, sub-pixel, left-right checked",
+  r.add_matcher(stages::kSgbmMatcherName,
+                "OpenCV semi-global matching, sub-pixel, left-right checked",
                 [](const StageOptions& o) {
                   return stages::create_sgbm_matcher(stages::sgbm_options_from(o));
                 });

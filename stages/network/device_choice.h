@@ -26,9 +26,10 @@ inline std::string device_choice_name(const DeviceChoice& device) {
   return device.index < 0 ? "cuda" : "cuda:" + std::to_string(device.index);
 }
 
-// Reads "cpu" | "cuda" | "cuda:N" where text enters: a flag, a stage option, a config. Throws
-// std::invalid_argument "--device must be cpu, cuda or cuda:N, got 'x'".
-inline DeviceChoice parse_device_choice(const std::string& name) {
+// Reads "cpu" | "cuda" | "cuda:N" where text enters: a flag, a stage option, a config key `what`.
+// Throws std::invalid_argument "--device must be cpu, cuda or cuda:N, got 'x'".
+inline DeviceChoice parse_device_choice(const std::string& name,
+                                        const std::string& what = "--device") {
   if (name == "cpu") return {};
   if (name == "cuda") return {DeviceChoice::Kind::kCuda, -1};
   const std::string prefix = "cuda:";
@@ -38,7 +39,7 @@ inline DeviceChoice parse_device_choice(const std::string& name) {
   for (const char c : digits) number = number && std::isdigit(static_cast<unsigned char>(c));
   number = number && std::stoi(digits) <= 127;
   if (!number) {
-    throw std::invalid_argument("--device must be cpu, cuda or cuda:N, got '" + name + "'");
+    throw std::invalid_argument(what + " must be cpu, cuda or cuda:N, got '" + name + "'");
   }
   return {DeviceChoice::Kind::kCuda, std::stoi(digits)};
 }

@@ -24,13 +24,14 @@ inline std::string precision_choice_name(const PrecisionChoice& choice) {
   return choice ? precision_name(*choice) : "auto";
 }
 
-// Reads "fp32" | "bf16" | "auto" (nullopt) where text enters: a flag, a stage option, a config.
-// Throws std::invalid_argument "--precision must be fp32, bf16 or auto, got 'x'".
-inline PrecisionChoice parse_precision_choice(const std::string& name) {
+// Reads "fp32" | "bf16" | "auto" (nullopt) where text enters: a flag, a stage option, a config key
+// `what`. Throws std::invalid_argument "--precision must be fp32, bf16 or auto, got 'x'".
+inline PrecisionChoice parse_precision_choice(const std::string& name,
+                                              const std::string& what = "--precision") {
   if (name == "fp32") return Precision::kFloat32;
   if (name == "bf16") return Precision::kBFloat16;
   if (name == "auto") return std::nullopt;
-  throw std::invalid_argument("--precision must be fp32, bf16 or auto, got '" + name + "'");
+  throw std::invalid_argument(what + " must be fp32, bf16 or auto, got '" + name + "'");
 }
 
 }  // namespace tistsl::stages

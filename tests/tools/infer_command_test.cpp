@@ -153,6 +153,8 @@ TEST(InferCommand, BadOptionsPrintOneErrorLine) {
   expect_errors(
       {{"infer " + video + " --matcher sgbm --mode bidirectional", "needs a temporal matcher"},
        {"infer " + video + " --mode sideways", "--mode must be ip, fvp or bidirectional"},
+       {"infer " + video + " --matcher ''",
+        "--matcher must be auto, tis, sgbm or a plugin matcher's name, got ''"},
        {"infer " + video + " --iters 0", "--iters must be >= 1, got 0"},
        {"infer " + video + " --precision fp16", "--precision must be fp32, bf16 or auto"},
        {"infer " + video + " --set novalue", "--set expects KEY=VALUE"}},

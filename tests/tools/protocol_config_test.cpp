@@ -50,7 +50,7 @@ TEST(ProtocolConfig, CommittedScaredConfigHasThePaperSettings) {
     EXPECT_DOUBLE_EQ(stage.train.tau, 1.0);
   }
   EXPECT_EQ(c.inference.iters, 12);
-  EXPECT_EQ(c.methods.front().mode, "bidirectional");
+  EXPECT_EQ(c.methods.front().mode, stages::InferenceMode::kBidirectional);
   EXPECT_EQ(c.methods.front().weights, "v2v");
 }
 
@@ -67,7 +67,9 @@ TEST(ProtocolConfig, CommittedHamlynConfigTestsFiveHundredFrames) {
 TEST(ProtocolConfig, DefaultsFollowTheProtocol) {
   const ProtocolConfig c = parse_protocol_config(kMinimal, "ok.json");
   EXPECT_EQ(c.test_frames, 60u);
-  EXPECT_EQ(c.methods[0].matcher, "sgbm");
+  EXPECT_EQ(c.methods[0].matcher, stages::sgbm_matcher());
+  EXPECT_EQ(c.inference.precision, stages::Precision::kFloat32);
+  EXPECT_FALSE(c.inference.device.gpu());
   EXPECT_TRUE(c.training.stages.empty());
 }
 
@@ -89,6 +91,34 @@ TEST(ProtocolConfig, BadKeysAndValuesFailWithOneLine) {
                          "key 'methods[0].weights'");
   expect_one_line_naming(R"({"protocol": "scared", "folds": [4], "methods": [{"name": "a"}]})",
                          "key 'folds'");
+}
+
+// Matcher, device and precision are typed as the config is read, each with its one rule; a
+// plugin's matcher name is kept for the registry, which knows the plugins, to check.
+TEST(ProtocolConfig, MatcherDeviceAndPrecisionAreTypedWhereTheyAreRead) {
+  const ProtocolConfig c = parse_protocol_config(
+      R"({"protocol": "scared", "methods": [{"name": "a", "matcher": "table"},
+          {"name": "b", "weights": "w.safetensors"}],
+          "inference": {"device": "cuda:1", "precision": "bf16"}})",
+      "ok.json");
+  EXPECT_EQ(c.methods[0].matcher.kind, stages::MatcherKind::kPlugin);
+  EXPECT_EQ(stages::matcher_choice_name(c.methods[0].matcher), "table");
+  EXPECT_TRUE(c.methods[1].matcher.network());
+  EXPECT_EQ(c.methods[1].mode, stages::InferenceMode::kForward);
+  EXPECT_EQ(c.inference.device.index, 1);
+  EXPECT_EQ(c.inference.precision, stages::Precision::kBFloat16);
+  const auto with = [](const std::string& inference) {
+    return R"({"protocol": "scared", "methods": [{"name": "a"}], "inference": )" + inference + "}";
+  };
+  EXPECT_EQ(error_of(with(R"({"device": "tpu"})")),
+            "config 'bad.json': key 'inference.device' must be cpu, cuda or cuda:N, got 'tpu'");
+  EXPECT_EQ(error_of(with(R"({"precision": "auto"})")),
+            "config 'bad.json': key 'inference.precision' must be fp32 or bf16, got 'auto'");
+  EXPECT_EQ(error_of(R"({"protocol": "scared", "methods": [{"name": "a", "matcher": ""}]})"),
+            "config 'bad.json': key 'methods[0].matcher' must be auto, tis, sgbm or a plugin "
+            "matcher's name, got ''");
+  expect_one_line_naming(R"({"protocol": "scared", "methods": [{"name": "a", "matcher": "auto"}]})",
+                         "key 'methods[0].matcher' must be tis, sgbm");
 }
 
 TEST(ProtocolConfig, BadTrainingStagesFailWithOneLine) {
@@ -190,8 +220,8 @@ TEST(ProtocolConfig, CommittedSyntheticConfigRunsTableThreeAtACpuBudget) {
   ASSERT_EQ(c.methods.size(), 19u);  // 6 rows x 3 modes and SGBM
   EXPECT_EQ(c.methods[4].name, "R1 fvp");
   EXPECT_EQ(c.methods[4].row, "R1");
-  EXPECT_EQ(c.methods[5].mode, "bidirectional");
-  EXPECT_EQ(c.methods.back().matcher, "sgbm");
+  EXPECT_EQ(c.methods[5].mode, stages::InferenceMode::kBidirectional);
+  EXPECT_EQ(c.methods.back().matcher, stages::sgbm_matcher());
 }
 
 TEST(ProtocolConfig, StagesChainUnlessFromSaysOtherwise) {

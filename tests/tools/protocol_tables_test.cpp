@@ -148,7 +148,7 @@ TEST(SyntheticTables, SpreadOverSeedsOfEveryRowAndMode) {
   const ProtocolConfig c = synthetic_config();
   ASSERT_EQ(c.methods.size(), 8u);
   const SyntheticTables t = synthetic_tables(c);
-  const SyntheticCell& r2 = t.cells[find_method(c, "R2", "fvp")];
+  const SyntheticCell& r2 = t.cells[find_method(c, "R2", stages::InferenceMode::kForward)];
   EXPECT_EQ(r2.method, "R2 fvp");
   // Fold summaries (EPE): 1.0 + mean(0, 1) + 0.1 = 1.6 and 1.2 + 0.5 + 0.1 = 1.8.
   ASSERT_EQ(r2.metrics[0].per_seed.size(), 2u);
@@ -158,7 +158,8 @@ TEST(SyntheticTables, SpreadOverSeedsOfEveryRowAndMode) {
   EXPECT_NEAR(r2.metrics[0].min, 1.6, 1e-12);
   EXPECT_NEAR(r2.metrics[0].max, 1.8, 1e-12);
   EXPECT_FALSE(r2.has_confidence);
-  const SyntheticCell& bidirectional = t.cells[find_method(c, "R2", "bidirectional")];
+  const SyntheticCell& bidirectional =
+      t.cells[find_method(c, "R2", stages::InferenceMode::kBidirectional)];
   ASSERT_TRUE(bidirectional.has_confidence);
   EXPECT_NEAR(bidirectional.confidence[0].mean, 0.65, 1e-12);  // AUROC
   EXPECT_NEAR(bidirectional.confidence[1].min, 0.7, 1e-12);    // mean W

@@ -46,17 +46,11 @@ class FirstFrames : public stages::StereoSequence {
 pipeline::InferencePlan make_plan(const BenchOptions& o, const std::string& out) {
   if (o.frames < 1) throw std::invalid_argument("--frames must be >= 1, got 0");
   pipeline::InferencePlan plan;
-  plan.matcher = o.network.matcher;
+  plan.matcher = stages::matcher_choice_name(o.network.matcher);
   plan.mode = o.network.mode;
   plan.options = matcher_stage_options(o.network);
   plan.options.set("out", out);
-  for (const std::string& setting : o.settings) {
-    const auto equals = setting.find('=');
-    if (equals == std::string::npos || equals == 0) {
-      throw std::invalid_argument("--set expects KEY=VALUE, got '" + setting + "'");
-    }
-    plan.options.set(setting.substr(0, equals), setting.substr(equals + 1));
-  }
+  apply_settings(o.settings, plan.options);
   return plan;
 }
 

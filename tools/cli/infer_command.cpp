@@ -41,13 +41,7 @@ stages::StageOptions stage_options(const InferOptions& o) {
       {"stcfm.eps", std::to_string(o.eps)},
       {"stcfm.tau", std::to_string(o.tau)}};
   for (const auto& [key, value] : input_and_output) s.set(key, value);
-  for (const std::string& setting : o.settings) {
-    const auto equals = setting.find('=');
-    if (equals == std::string::npos || equals == 0) {
-      throw std::invalid_argument("--set expects KEY=VALUE, got '" + setting + "'");
-    }
-    s.set(setting.substr(0, equals), setting.substr(equals + 1));
-  }
+  apply_settings(o.settings, s);
   return s;
 }
 
@@ -57,7 +51,7 @@ bool bidirectional(stages::InferenceMode mode) {
 
 pipeline::InferencePlan make_plan(const InferOptions& o) {
   pipeline::InferencePlan plan;
-  plan.matcher = o.network.matcher;
+  plan.matcher = stages::matcher_choice_name(o.network.matcher);
   plan.mode = o.network.mode;
   plan.transforms = o.transforms;
   plan.post = o.post;
@@ -181,11 +175,12 @@ void print_start(const InferOptions& given, const InferOptions& o,
             << (o.network.embedded_weights
                     ? "; the embedded checkpoint (trained on synthetic video only), since no "
                       "--weights were given"
-                : given.network.matcher == "auto" && plan.matcher == "sgbm"
+                : given.network.matcher.kind == stages::MatcherKind::kAuto &&
+                        o.network.matcher.kind == stages::MatcherKind::kSgbm
                     ? "; chosen because no --weights were given"
                     : "")
             << "\n";
-  if (plan.matcher != "sgbm") {
+  if (o.network.matcher.kind != stages::MatcherKind::kSgbm) {
     std::cout << "precision: " << stages::precision_choice_name(o.network.precision) << " ("
               << o.network.precision_reason << ")\n";
   }

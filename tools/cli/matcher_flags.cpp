@@ -40,14 +40,26 @@ void add_typed_option(CLI::App* c, const std::string& flag, Value& value, Parse 
 }  // namespace
 
 void add_precision_option(CLI::App* c, stages::PrecisionChoice& precision) {
-  add_typed_option(c, "--precision", precision, stages::parse_precision_choice,
-                   stages::precision_choice_name,
-                   "fp32 | bf16 | auto (bf16 where the device has it natively)");
+  add_typed_option(
+      c, "--precision", precision,
+      [](const std::string& text) { return stages::parse_precision_choice(text); },
+      stages::precision_choice_name, "fp32 | bf16 | auto (bf16 where the device has it natively)");
 }
 
 void add_device_option(CLI::App* c, stages::DeviceChoice& device) {
-  add_typed_option(c, "--device", device, stages::parse_device_choice, stages::device_choice_name,
-                   "cpu | cuda | cuda:N");
+  add_typed_option(
+      c, "--device", device,
+      [](const std::string& text) { return stages::parse_device_choice(text); },
+      stages::device_choice_name, "cpu | cuda | cuda:N");
+}
+
+void add_matcher_option(CLI::App* c, stages::MatcherChoice& matcher) {
+  add_typed_option(
+      c, "--matcher", matcher,
+      [](const std::string& text) { return stages::parse_matcher_choice(text, "--matcher"); },
+      stages::matcher_choice_name,
+      "tis | sgbm | a plugin's matcher; auto: tis with --weights or the embedded checkpoint, "
+      "else sgbm");
 }
 
 void add_iters_option(CLI::App* c, int64_t& iters, const std::string& default_text) {
@@ -64,12 +76,7 @@ void add_iters_option(CLI::App* c, int64_t& iters, const std::string& default_te
 }
 
 void add_matcher_flags(CLI::App* c, MatcherFlags& f, const MatcherFlagChoices& choices) {
-  if (choices.matcher) {
-    c->add_option("--matcher", f.matcher,
-                  "tis | sgbm | plugin matcher; auto: tis with --weights or the embedded "
-                  "checkpoint, else sgbm")
-        ->capture_default_str();
-  }
+  if (choices.matcher) add_matcher_option(c, f.matcher);
   // No CLI11 file check: the loader's error is the house's one line naming the file.
   auto* weights = c->add_option("--weights", f.weights,
                                 "safetensors checkpoint (tis); default: the embedded checkpoint");
@@ -98,12 +105,16 @@ int64_t default_iters(stages::InferenceMode mode) {
 MatcherFlags resolve_matcher_flags(MatcherFlags f) {
   if (f.iters == 0) f.iters = default_iters(f.mode);
   std::error_code error;
-  if ((f.matcher == "auto" || f.matcher == "tis") && f.weights.empty() && !f.random_weights &&
+  const bool automatic = f.matcher.kind == stages::MatcherKind::kAuto;
+  if ((automatic || f.matcher.network()) && f.weights.empty() && !f.random_weights &&
       std::filesystem::exists(embedded_weights_path(), error)) {
     f.weights = embedded_weights_path();
     f.embedded_weights = true;
   }
-  if (f.matcher == "auto") f.matcher = (!f.weights.empty() || f.random_weights) ? "tis" : "sgbm";
+  if (automatic) {
+    f.matcher =
+        !f.weights.empty() || f.random_weights ? stages::network_matcher() : stages::sgbm_matcher();
+  }
   f.precision_reason = "requested";
   if (!f.precision) {
     const bool gpu = f.device.gpu();
@@ -115,6 +126,16 @@ MatcherFlags resolve_matcher_flags(MatcherFlags f) {
                              : "auto: this CPU has no native bf16";
   }
   return f;
+}
+
+void apply_settings(const std::vector<std::string>& settings, stages::StageOptions& options) {
+  for (const std::string& setting : settings) {
+    const auto equals = setting.find('=');
+    if (equals == std::string::npos || equals == 0) {
+      throw std::invalid_argument("--set expects KEY=VALUE, got '" + setting + "'");
+    }
+    options.set(setting.substr(0, equals), setting.substr(equals + 1));
+  }
 }
 
 stages::StageOptions matcher_stage_options(const MatcherFlags& f) {

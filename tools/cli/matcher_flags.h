@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "stages/matchers/inference_mode.h"
+#include "stages/matchers/matcher_choice.h"
 #include "stages/network/device_choice.h"
 #include "stages/network/precision_choice.h"
 #include "stages/stage.h"
@@ -15,10 +16,11 @@
 namespace tistsl::tools {
 
 struct MatcherFlags {
-  std::string matcher = "auto";  // tis | sgbm | plugin; auto: tis with weights, else sgbm
-  std::string weights;           // safetensors checkpoint; none: the embedded one (tis, auto)
-  bool random_weights = false;   // tis with seeded random weights (smoke runs)
-  std::string preset;            // tis architecture; default: read from the weights
+  stages::MatcherChoice
+      matcher;          // auto (resolved: tis with weights, else sgbm) | tis | sgbm | plugin
+  std::string weights;  // safetensors checkpoint; none: the embedded one (tis, auto)
+  bool random_weights = false;  // tis with seeded random weights (smoke runs)
+  std::string preset;           // tis architecture; default: read from the weights
   stages::InferenceMode mode = stages::InferenceMode::kForward;  // as the command allows
   int64_t iters = 0;                  // GRU iterations; 0 = default_iters(mode)
   stages::PrecisionChoice precision;  // nullopt = auto; resolved: fp32 or bf16
@@ -52,6 +54,10 @@ void add_precision_option(CLI::App* command, stages::PrecisionChoice& precision)
 // Declares --device: cpu | cuda | cuda:N, read with stages::parse_device_choice as it is parsed.
 void add_device_option(CLI::App* command, stages::DeviceChoice& device);
 
+// Declares --matcher: auto | tis | sgbm | a plugin matcher's name, read with
+// stages::parse_matcher_choice as it is parsed (the registry checks a plugin's name).
+void add_matcher_option(CLI::App* command, stages::MatcherChoice& matcher);
+
 // Declares --iters, GRU iterations, a positive integer (checked as it is parsed, with the one
 // error line "--iters must be >= 1, got 0"); `default_text` is shown as its default.
 void add_iters_option(CLI::App* command, int64_t& iters, const std::string& default_text);
@@ -74,6 +80,10 @@ std::string embedded_weights_path();
 // without; --precision auto becomes bf16 where the device computes bf16 natively and fp32
 // elsewhere.
 MatcherFlags resolve_matcher_flags(MatcherFlags flags);
+
+// Each `--set KEY=VALUE` of infer and bench into `options`, the later one winning; throws
+// std::invalid_argument "--set expects KEY=VALUE, got 'x'" for an entry without a key.
+void apply_settings(const std::vector<std::string>& settings, stages::StageOptions& options);
 
 // The flags as stage options: keys weights, random_weights, preset, iters, precision, device and
 // mode (stages/matchers/network_matcher.h reads them).

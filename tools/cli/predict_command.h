@@ -13,7 +13,7 @@ struct PredictOptions {
   // through predict. No --weights: the embedded checkpoint.
   MatcherFlags network = [] {
     MatcherFlags f;
-    f.matcher = "tis";
+    f.matcher = stages::network_matcher();
     f.mode = stages::InferenceMode::kImage;
     f.precision = stages::Precision::kFloat32;
     return f;

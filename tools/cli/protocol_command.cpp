@@ -3,10 +3,12 @@
 #include <cstdint>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "stages/network/device_choice.h"
 #include "tools/protocol/protocol_config.h"
 #include "tools/protocol/protocol_runner.h"
 
@@ -16,7 +18,8 @@ namespace {
 
 // Command line values; each one given replaces the config's.
 struct ProtocolFlags {
-  std::string config, root, train_root, out, device, init, pretrain_dataset;
+  std::string config, root, train_root, out, init, pretrain_dataset;
+  std::optional<stages::DeviceChoice> device;
   std::vector<int> folds, subjects;
   std::vector<uint64_t> seeds;
   std::size_t test_frames = 0;
@@ -52,10 +55,10 @@ void apply_flags(const ProtocolFlags& f, ProtocolConfig& c) {
   if (!f.pretrain_data.empty()) set_pretrain_data(f, c);
   for (ProtocolStage& stage : c.training.stages) {
     if (f.threads >= 0) stage.train.threads = f.threads;
-    if (!f.device.empty()) stage.train.device = f.device;
+    if (f.device) stage.train.device = stages::device_choice_name(*f.device);
   }
   if (f.threads >= 0) c.inference.threads = f.threads;
-  if (!f.device.empty()) c.inference.device = f.device;
+  if (f.device) c.inference.device = *f.device;
 }
 
 std::string command_line(const std::string& protocol, const ProtocolFlags& f) {
@@ -85,7 +88,9 @@ void add_common(CLI::App* c, ProtocolFlags& f) {
   c->add_option("--out", f.out, "output folder (default: the config's out)");
   c->add_option("--test-frames", f.test_frames, "first N frames of every test video");
   c->add_option("--threads", f.threads, "threads of training and inference (0 = all cores)");
-  c->add_option("--device", f.device, "cpu | cuda | cuda:N, training and inference");
+  c->add_option_function<std::string>(
+      "--device", [&f](const std::string& text) { f.device = stages::parse_device_choice(text); },
+      "cpu | cuda | cuda:N, training and inference");
   c->add_option("--plugin", f.plugins, "stage plugin (shared library); repeatable");
   c->add_option("--init", f.init,
                 "training.init: the weights that stages from \"init\" start from");

@@ -41,6 +41,17 @@ class ConfigReader {
   // A list of integers in [0, 2^53] (seeds, which JSON carries exactly up to 2^53).
   void get_seeds(const std::string& key, std::vector<uint64_t>& out) const;
 
+  // A typed value: the string at `key` read with `parse(text, what)`, which throws
+  // std::invalid_argument("WHAT RULE, got 'x'") with WHAT = "config 'SOURCE': key 'PATH.KEY'", the
+  // same wording as fail(); the parsers of stages/ (parse_device_choice, ...) take such a `what`.
+  template <typename Value, typename Parse>
+  void get_parsed(const std::string& key, Value& out, Parse parse) const {
+    if (!has(key)) return;
+    std::string text;
+    get(key, text);
+    out = parse(text, "config '" + source_ + "': key '" + child_path(key) + "'");
+  }
+
   // An integer in [min, INT_MAX].
   template <typename Int>
   void get_int(const std::string& key, Int& out, int64_t min) const {

@@ -23,7 +23,7 @@ using nlohmann::json;
 using Reader = ConfigReader;
 
 // The entry's modes: `mode` (default fvp) or the list `modes`.
-std::vector<std::string> read_modes(const Reader& r) {
+std::vector<stages::InferenceMode> read_modes(const Reader& r) {
   std::vector<std::string> modes = {"fvp"};
   if (r.has("mode") && r.has("modes")) r.fail("modes", "and 'mode' exclude each other");
   if (r.has("mode")) r.get("mode", modes.front());
@@ -38,7 +38,9 @@ std::vector<std::string> read_modes(const Reader& r) {
       r.fail(key, "repeats '" + modes[i] + "'");
     }
   }
-  return modes;
+  std::vector<stages::InferenceMode> typed;
+  for (const std::string& mode : modes) typed.push_back(*stages::find_inference_mode(mode));
+  return typed;
 }
 
 std::vector<ProtocolMethod> read_method(const Reader& r) {
@@ -50,9 +52,15 @@ std::vector<ProtocolMethod> read_method(const Reader& r) {
   if (m.name.empty()) r.fail("name", "must not be empty");
   m.row = m.name;
   r.get("weights", m.weights);
-  m.matcher = m.weights.empty() ? "sgbm" : "tis";
-  r.get("matcher", m.matcher);
-  const std::vector<std::string> modes = read_modes(r);
+  m.matcher = m.weights.empty() ? stages::sgbm_matcher() : stages::network_matcher();
+  r.get_parsed("matcher", m.matcher, stages::parse_matcher_choice);
+  if (m.matcher.kind == stages::MatcherKind::kAuto) {
+    // Not the command line's auto, which would fall back to the embedded checkpoint.
+    r.fail("matcher",
+           "must be tis, sgbm or a plugin matcher's name (without it: tis with "
+           "'weights', else sgbm), got 'auto'");
+  }
+  const std::vector<stages::InferenceMode> modes = read_modes(r);
   r.get_int("iters", m.iters, 1);
   r.get("post", m.post);
   r.get("transforms", m.transforms);
@@ -62,14 +70,14 @@ std::vector<ProtocolMethod> read_method(const Reader& r) {
       r.fail("settings", "entries must be KEY=VALUE, got '" + setting + "'");
     }
   }
-  if (m.matcher == "tis" && m.weights.empty()) {
+  if (m.matcher.network() && m.weights.empty()) {
     r.fail("weights", "is required with matcher tis (a training stage's name, or a file)");
   }
   std::vector<ProtocolMethod> methods;
-  for (const std::string& mode : modes) {
+  for (const stages::InferenceMode mode : modes) {
     methods.push_back(m);
     methods.back().mode = mode;
-    if (r.has("modes")) methods.back().name = m.row + " " + mode;
+    if (r.has("modes")) methods.back().name = m.row + " " + stages::inference_mode_name(mode);
   }
   return methods;
 }
@@ -78,11 +86,15 @@ ProtocolInference read_inference(const Reader& r) {
   r.only({"iters", "precision", "device", "threads", "window", "eps", "tau"});
   ProtocolInference i;
   r.get_int("iters", i.iters, 1);
-  r.get("precision", i.precision);
-  if (i.precision != "fp32" && i.precision != "bf16") {
-    r.fail("precision", "must be fp32 or bf16, got '" + i.precision + "'");
+  std::string precision = stages::precision_name(i.precision);
+  r.get("precision", precision);
+  if (precision != "fp32" && precision != "bf16") {
+    r.fail("precision", "must be fp32 or bf16, got '" + precision + "'");
   }
-  r.get("device", i.device);
+  i.precision = *stages::parse_precision_choice(precision);
+  r.get_parsed("device", i.device, [](const std::string& text, const std::string& what) {
+    return stages::parse_device_choice(text, what);
+  });
   r.get_int("threads", i.threads, 0);
   r.get_int("window", i.window, 2);
   r.get("eps", i.eps);
@@ -248,7 +260,7 @@ void validate_methods(const ProtocolConfig& c, const Fail& fail) {
   for (const ProtocolMethod& m : c.methods) {
     const std::string key = "methods[" + std::to_string(m.entry) + "]";
     if (!names.insert(m.name).second) fail(key + ".name", "repeats '" + m.name + "'");
-    if (m.matcher != "tis" || find_stage(c, m.weights)) continue;
+    if (!m.matcher.network() || find_stage(c, m.weights)) continue;
     if (!is_stage_name(m.weights)) {
       const std::string suffix = ".safetensors";
       const bool file =

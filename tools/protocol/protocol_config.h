@@ -38,6 +38,10 @@
 #include <string>
 #include <vector>
 
+#include "stages/matchers/inference_mode.h"
+#include "stages/matchers/matcher_choice.h"
+#include "stages/network/device_choice.h"
+#include "stages/network/precision_choice.h"
 #include "stages/training/train_config.h"
 
 namespace tistsl::tools {
@@ -83,12 +87,12 @@ struct ProtocolSynthetic {
 
 // One method of the table (a row in one mode).
 struct ProtocolMethod {
-  std::string name;                     // unique; "ROW MODE" when the entry lists `modes`
-  std::string row;                      // the entry's own name (shared by its modes)
-  std::size_t entry = 0;                // its entry in the config's methods list, for errors
-  std::string matcher = "tis";          // tis | sgbm | a plugin matcher
-  std::string weights;                  // tis: a training stage name or a .safetensors file
-  std::string mode = "fvp";             // ip | fvp | bidirectional
+  std::string name;       // unique; "ROW MODE" when the entry lists `modes`
+  std::string row;        // the entry's own name (shared by its modes)
+  std::size_t entry = 0;  // its entry in the config's methods list, for errors
+  stages::MatcherChoice matcher = stages::network_matcher();  // default: sgbm without weights
+  std::string weights;  // tis: a training stage name or a .safetensors file
+  stages::InferenceMode mode = stages::InferenceMode::kForward;
   int64_t iters = 0;                    // 0 = inference.iters
   std::vector<std::string> post;        // extra post-process stages
   std::vector<std::string> transforms;  // frame transform stages
@@ -96,9 +100,9 @@ struct ProtocolMethod {
 };
 
 struct ProtocolInference {
-  int64_t iters = 12;  // GRU iterations (paper: 12)
-  std::string precision = "fp32";
-  std::string device = "cpu";
+  int64_t iters = 12;                                         // GRU iterations (paper: 12)
+  stages::Precision precision = stages::Precision::kFloat32;  // not auto: tables compare machines
+  stages::DeviceChoice device;
   int threads = 0;         // 0 = every core
   std::size_t window = 4;  // bidirectional frames per window (paper: 4)
   double eps = 10.0;       // ST-CFM sharpness, 1/px (paper: 10)

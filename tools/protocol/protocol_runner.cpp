@@ -35,7 +35,7 @@ using RunCache = std::map<std::string, std::string>;
 
 std::string method_weights(const ProtocolConfig& c, const ProtocolMethod& m,
                            const ProtocolFold& fold, const WeightsByStage& weights) {
-  if (m.matcher != "tis" || !names_stage(c, m.weights)) return m.weights;
+  if (!m.matcher.network() || !names_stage(c, m.weights)) return m.weights;
   const auto it = weights.find(m.weights);
   if (it == weights.end()) {
     throw std::runtime_error("method '" + m.name + "': fold " + fold.name +
@@ -52,10 +52,10 @@ InferOptions infer_options(const ProtocolConfig& c, const ProtocolMethod& m,
   o.out = out;
   o.network.matcher = m.matcher;
   o.network.weights = weights;
-  o.network.mode = stages::parse_inference_mode(m.mode, "method '" + m.name + "' mode");
+  o.network.mode = m.mode;
   o.network.iters = m.iters > 0 ? m.iters : c.inference.iters;
-  o.network.precision = stages::parse_precision_choice(c.inference.precision);
-  o.network.device = stages::parse_device_choice(c.inference.device);
+  o.network.precision = c.inference.precision;
+  o.network.device = c.inference.device;
   o.threads = c.inference.threads;
   o.post = m.post;
   o.transforms = m.transforms;
@@ -154,9 +154,9 @@ std::string method_json(const ProtocolMethod& m, const std::vector<std::string>&
                         const std::vector<stages::EvaluationResult>& per_fold) {
   nlohmann::json json = nlohmann::json::parse(stages::metrics_json(pooled));
   json["method"] = {{"name", m.name},
-                    {"matcher", m.matcher},
+                    {"matcher", stages::matcher_choice_name(m.matcher)},
                     {"weights", m.weights},
-                    {"mode", m.mode},
+                    {"mode", stages::inference_mode_name(m.mode)},
                     {"post", m.post}};
   for (std::size_t f = 0; f < folds.size(); ++f) {
     json["folds"][folds[f]] = nlohmann::json::parse(stages::metrics_json(per_fold[f]));
@@ -287,8 +287,8 @@ void run_protocol(const ProtocolConfig& config, const ProtocolRun& run,
       const ProtocolMethod& method = c.methods[m];
       e.runs[m].push_back(run_method(c, method, fold, set, weights, run, context));
       if (run.dry_run) continue;
-      e.results[m].push_back(
-          evaluate_runs(c, set, e.runs[m].back(), method.mode == "bidirectional"));
+      e.results[m].push_back(evaluate_runs(c, set, e.runs[m].back(),
+                                           method.mode == stages::InferenceMode::kBidirectional));
     }
     e.sets.push_back(std::move(set));
   }

@@ -64,7 +64,7 @@ std::vector<bool> stages_needed(const ProtocolConfig& c, const std::string& fold
   std::vector<bool> needed(n, false);
   for (const ProtocolMethod& m : c.methods) {
     const std::size_t i = stage_index(c, m.weights);
-    if (m.matcher == "tis" && i < n) needed[i] = true;
+    if (m.matcher.network() && i < n) needed[i] = true;
   }
   // `from` always names an earlier stage, so one pass backwards reaches every ancestor; given
   // weights cut the chain there.

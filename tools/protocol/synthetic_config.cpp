@@ -41,7 +41,7 @@ bool trains_as(const TableThreeRow& row, const stages::TrainConfig& t) {
 void check_rows(const ProtocolConfig& c) {
   for (const ProtocolMethod& m : c.methods) {
     const TableThreeRow* row = find_table_three_row(m.row);
-    const ProtocolStage* stage = m.matcher == "tis" ? find_stage(c, m.weights) : nullptr;
+    const ProtocolStage* stage = m.matcher.network() ? find_stage(c, m.weights) : nullptr;
     if (row == nullptr || stage == nullptr || trains_as(*row, stage->train)) continue;
     fail(c, "methods[" + std::to_string(m.entry) + "].weights",
          "gives row '" + row->name + "' (Table III: " + row->description + ") the stage '" +

@@ -43,9 +43,9 @@ std::string mark(bool on) { return on ? "✓" : "✗"; }
 
 // Stage, from, Vid, FVP, ST-CFM of a row, as Table III shows them.
 std::string stage_columns(const ProtocolConfig& c, const ProtocolMethod& m) {
-  const ProtocolStage* stage = m.matcher == "tis" ? find_stage(c, m.weights) : nullptr;
+  const ProtocolStage* stage = m.matcher.network() ? find_stage(c, m.weights) : nullptr;
   if (stage == nullptr)
-    return m.matcher == "tis" ? "| file | - | - | - | - |" : "| - | - | - | - | - |";
+    return m.matcher.network() ? "| file | - | - | - | - |" : "| - | - | - | - | - |";
   const stages::TrainConfig& t = stage->train;
   if (t.stage == "pretrain") return "| pretrain | " + stage->from + " | - | - | - |";
   const bool video = t.stage == "v2v" || !t.no_video;
@@ -81,7 +81,7 @@ void table_three(std::ostringstream& out, const SyntheticTables& t) {
   for (std::size_t key : kTableThreeKeys) out << " " << kHeaders[key] << " |";
   out << "\n| --- | --- | --- | :-: | :-: | :-: | ---: | ---: | ---: | ---: |\n";
   for (const std::string& row : table_rows(c)) {
-    const std::size_t m = find_method(c, row, "fvp");
+    const std::size_t m = find_method(c, row, stages::InferenceMode::kForward);
     if (m == c.methods.size()) continue;
     out << "| " << row_label(t, m) << " " << stage_columns(c, c.methods[m]);
     for (std::size_t key : kTableThreeKeys)

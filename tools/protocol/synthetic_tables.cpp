@@ -12,6 +12,9 @@ namespace tistsl::tools {
 namespace {
 
 using stages::EvaluationResult;
+constexpr stages::InferenceMode kBidirectional = stages::InferenceMode::kBidirectional;
+constexpr stages::InferenceMode kForward = stages::InferenceMode::kForward;
+constexpr stages::InferenceMode kImage = stages::InferenceMode::kImage;
 
 constexpr std::size_t kEpe = 0, kTepe = 2;  // stages::metric_keys() indices
 constexpr std::size_t kAuroc = 0;           // stages::confidence_keys() index
@@ -42,7 +45,8 @@ SeedSpread spread(std::vector<double> per_seed) {
 }
 
 SyntheticCell make_cell(const ProtocolMethod& m, const std::vector<EvaluationResult>& folds) {
-  SyntheticCell cell{m.name, m.row, m.matcher == "tis" ? m.mode : "-", {}, !folds.empty(), {}};
+  const std::string mode = m.matcher.network() ? stages::inference_mode_name(m.mode) : "-";
+  SyntheticCell cell{m.name, m.row, mode, {}, !folds.empty(), {}};
   for (std::size_t key = 0; key < cell.metrics.size(); ++key) {
     std::vector<double> values;
     for (const EvaluationResult& f : folds) values.push_back(stages::metric_value(f.summary, key));
@@ -98,7 +102,7 @@ std::string versus(const char* key, double a, double b) {
 
 void expect_r2_beats_r1(SyntheticTables& t) {
   const ProtocolConfig& c = *t.input.config;
-  const std::size_t r2 = find_method(c, "R2", "fvp"), r1 = find_method(c, "R1", "fvp");
+  const std::size_t r2 = find_method(c, "R2", kForward), r1 = find_method(c, "R1", kForward);
   if (r2 == c.methods.size() || r1 == c.methods.size()) return;
   const double e2 = mean_of(t, r2, kEpe), e1 = mean_of(t, r1, kEpe);
   const double t2 = mean_of(t, r2, kTepe), t1 = mean_of(t, r1, kTepe);
@@ -109,7 +113,7 @@ void expect_r2_beats_r1(SyntheticTables& t) {
 
 void expect_fvp_beats_ip(SyntheticTables& t, const std::string& row) {
   const ProtocolConfig& c = *t.input.config;
-  const std::size_t fvp = find_method(c, row, "fvp"), ip = find_method(c, row, "ip");
+  const std::size_t fvp = find_method(c, row, kForward), ip = find_method(c, row, kImage);
   if (fvp == c.methods.size() || ip == c.methods.size()) return;
   const double a = mean_of(t, fvp, kTepe), b = mean_of(t, ip, kTepe);
   t.expectations.push_back(
@@ -117,7 +121,7 @@ void expect_fvp_beats_ip(SyntheticTables& t, const std::string& row) {
 }
 
 void expect_auroc(SyntheticTables& t, const std::string& row) {
-  const std::size_t m = find_method(*t.input.config, row, "bidirectional");
+  const std::size_t m = find_method(*t.input.config, row, kBidirectional);
   if (m == t.cells.size() || !t.cells[m].has_confidence) return;
   const double auroc = t.cells[m].confidence[kAuroc].mean;
   t.expectations.push_back({row + ": AUROC of 1 - W above 0.7 (error > 1 px)",
@@ -127,12 +131,12 @@ void expect_auroc(SyntheticTables& t, const std::string& row) {
 // "No worse": not higher on average, or higher without a significant paired difference.
 void expect_v2v_no_worse(SyntheticTables& t, const std::string& row) {
   const ProtocolConfig& c = *t.input.config;
-  const std::size_t v = find_method(c, row, "fvp");
+  const std::size_t v = find_method(c, row, kForward);
   const ProtocolStage* stage = v < c.methods.size() ? find_stage(c, c.methods[v].weights) : nullptr;
   if (stage == nullptr || stage->train.stage != "v2v" || stage->from == "init") return;
   std::size_t i = c.methods.size();
   for (std::size_t m = 0; m < c.methods.size(); ++m) {
-    if (c.methods[m].weights == stage->from && c.methods[m].mode == "fvp") i = m;
+    if (c.methods[m].weights == stage->from && c.methods[m].mode == kForward) i = m;
   }
   if (i == c.methods.size()) return;
   const SyntheticComparison paired = compare(t.input, "", v, i);
@@ -169,7 +173,7 @@ void expect_same_schedule(SyntheticTables& t) {
   const ProtocolConfig& c = *t.input.config;
   std::string first, name, differs;
   for (const ProtocolMethod& m : c.methods) {
-    const ProtocolStage* stage = m.matcher == "tis" ? find_stage(c, m.weights) : nullptr;
+    const ProtocolStage* stage = m.matcher.network() ? find_stage(c, m.weights) : nullptr;
     if (stage == nullptr || stage->train.stage == "pretrain") continue;
     if (first.empty()) {
       first = schedule(stage->train);
@@ -194,7 +198,7 @@ std::string format_value(double value, const char* format) {
 }
 
 std::size_t find_method(const ProtocolConfig& config, const std::string& row,
-                        const std::string& mode) {
+                        stages::InferenceMode mode) {
   for (std::size_t m = 0; m < config.methods.size(); ++m) {
     if (config.methods[m].row == row && config.methods[m].mode == mode) return m;
   }
@@ -227,12 +231,12 @@ SyntheticTables make_synthetic_tables(SyntheticTableInput input) {
   const auto add = [&](const std::string& label, std::size_t a, std::size_t b) {
     if (a < methods && b < methods) t.comparisons.push_back(compare(t.input, label, a, b));
   };
-  add("R2 vs R1", find_method(c, "R2", "fvp"), find_method(c, "R1", "fvp"));
+  add("R2 vs R1", find_method(c, "R2", kForward), find_method(c, "R1", kForward));
   for (const std::string& row : table_rows(c)) {
-    add(row + ": FVP vs IP", find_method(c, row, "fvp"), find_method(c, row, "ip"));
+    add(row + ": FVP vs IP", find_method(c, row, kForward), find_method(c, row, kImage));
   }
-  add("R5 vs R2", find_method(c, "R5", "fvp"), find_method(c, "R2", "fvp"));
-  add("R5 vs R4", find_method(c, "R5", "fvp"), find_method(c, "R4", "fvp"));
+  add("R5 vs R2", find_method(c, "R5", kForward), find_method(c, "R2", kForward));
+  add("R5 vs R4", find_method(c, "R5", kForward), find_method(c, "R4", kForward));
   expect_r2_beats_r1(t);
   for (const std::string& row : table_rows(c)) expect_fvp_beats_ip(t, row);
   for (const std::string& row : table_rows(c)) expect_auroc(t, row);

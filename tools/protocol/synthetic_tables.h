@@ -72,7 +72,7 @@ SyntheticTables make_synthetic_tables(SyntheticTableInput input);
 
 // The method index of `row` in `mode`, or methods.size() when there is none.
 std::size_t find_method(const ProtocolConfig& config, const std::string& row,
-                        const std::string& mode);
+                        stages::InferenceMode mode);
 
 // The methods' rows, each once, in the config's order.
 std::vector<std::string> table_rows(const ProtocolConfig& config);

@@ -92,8 +92,8 @@ class CachingCpuAllocator final : public c10::Allocator {
   }
 
   // Before mapping `size` new bytes, unmaps cached blocks, largest first, until everything mapped
-  // stays within 1.125x the peak of live bytes plus kTrimSlack: the cache never holds much more than the busiest
-  // moment needed (mutex held).
+  // stays within 1.125x the peak of live bytes plus kTrimSlack: the cache never holds much more
+  // than the busiest moment needed (mutex held).
   void trim_for(std::size_t size) const {
     const std::size_t peak = std::max(peak_live_bytes_, live_bytes_ + size);
     const std::size_t limit = peak + peak / 8 + kTrimSlack;

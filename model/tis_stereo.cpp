@@ -142,11 +142,11 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
                                    Trace* trace) {
   ContextFeatures raw = cnet->forward(image, options_.n_gru_layers);
   for (size_t i = 0; i < raw.hidden.size(); ++i) {
-    // The recurrent state starts fp32 under autocast, and IP keeps it so: bf16 rounding would
-    // accumulate over the iterations (the GRU update is computed in the state's type). In FVP and
-    // BVP the fusion's 1x1 convolution returns it in bf16; an fp32 cast there changed the EPE and
-    // TEPE of 7 target videos by under 1e-4 px and cost 3-5% of a frame, so it is not made.
-    encoding.net.push_back(at_least_float32(torch::tanh(raw.hidden[i])));
+    // Under autocast the recurrent state is in the autocast type, as in the official code
+    // (torch.tanh of a bf16 convolution output) and as the fusion returns it in FVP and BVP. An
+    // fp32 IP state moved the bf16 drift from fp32 by under 1e-3 px (parity cases 0.044 / 0.049)
+    // and cost 1.5-3% of a bf16 frame in conversions (docs/speed.md, third round).
+    encoding.net.push_back(torch::tanh(raw.hidden[i]));
     const torch::Tensor zqr =
         context_zqr_convs[i]->as<nn::Conv2d>()->forward(torch::relu(raw.context[i]));
     // [B,3C,H,W] -> cz [0:C], cr [C:2C], cq [2C:3C]

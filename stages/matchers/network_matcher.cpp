@@ -73,8 +73,9 @@ NetworkMatcherOptions network_matcher_options_from(const StageOptions& s) {
   o.random_weights = s.get_bool("random_weights", false);
   o.preset = s.get("preset");
   o.iters = s.get_int("iters", o.iters);
-  if (s.contains("device"))
+  if (s.contains("device")) {
     o.device = parse_device_choice(s.get("device"), "stage option 'device'");
+  }
   if (s.contains("precision")) {
     o.precision = parse_precision_choice(s.get("precision"), "stage option 'precision'");
   }

@@ -16,9 +16,9 @@
 namespace tistsl::tools {
 
 struct MatcherFlags {
-  stages::MatcherChoice
-      matcher;          // auto (resolved: tis with weights, else sgbm) | tis | sgbm | plugin
-  std::string weights;  // safetensors checkpoint; none: the embedded one (tis, auto)
+  // auto (resolved: tis with weights, else sgbm) | tis | sgbm | a plugin's matcher
+  stages::MatcherChoice matcher;
+  std::string weights;          // safetensors checkpoint; none: the embedded one (tis, auto)
   bool random_weights = false;  // tis with seeded random weights (smoke runs)
   std::string preset;           // tis architecture; default: read from the weights
   stages::InferenceMode mode = stages::InferenceMode::kForward;  // as the command allows

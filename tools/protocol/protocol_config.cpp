@@ -92,9 +92,7 @@ ProtocolInference read_inference(const Reader& r) {
     r.fail("precision", "must be fp32 or bf16, got '" + precision + "'");
   }
   i.precision = *stages::parse_precision_choice(precision);
-  r.get_parsed("device", i.device, [](const std::string& text, const std::string& what) {
-    return stages::parse_device_choice(text, what);
-  });
+  r.get_parsed("device", i.device, stages::parse_device_choice);
   r.get_int("threads", i.threads, 0);
   r.get_int("window", i.window, 2);
   r.get("eps", i.eps);

@@ -1,16 +1,16 @@
 #!/bin/bash
-# The blended checkpoint (w = 0.15 toward P, chosen by the sample rule) against the committed
+# The blended checkpoint (w = 0.2 toward P, chosen by the sample rule) against the committed
 # embedded checkpoint and baseline: sample, SCARED/Middlebury/KITTI, validation 960-963, fresh videos.
 T=/work/main/build/tistsl; W=/work/main/data/weights; N=/work/exp/adopt/emb0.2_int8.safetensors
 E=$W/tistsl_small_synthetic_int8.safetensors; B=$W/baseline_no_video_int8.safetensors
 SV=/work/main/data/sample_video
 for p in auto fp32; do o=sample20_$p; [ -f $o.json ] || { $T infer $SV --out $o --weights $N --precision $p --threads 2 --no-vis --no-video >/dev/null 2>&1; $T eval --pred $o/disparity --gt $SV/disparity --json $o.json >/dev/null 2>&1; }
   echo "sample $p $(/usr/bin/python3 -c "import json;d=json.load(open('$o.json'))['summary'];print('%.4f'%d['EPE_px'])")" | tee -a summary.txt; done
-(cd /work/exp/mblend && cp $N emb20.safetensors && bash run_all_real.sh emb20) | tee -a summary.txt
+here="$(cd "$(dirname "$0")" && pwd)"
+"$here/real_epe.sh" emb20 $N cones teddy kitti scared | tee -a summary.txt
 cd /work/exp/wise
-bash run_target.sh n20 $N "ip fvp bidirectional" "960 961 962 963"
+bash "$here/target_eval.sh" n20 $N "ip fvp bidirectional" "960 961 962 963"
 for s in 1357 2468 3690; do [ -d t$s ] || $T synth --domain target --out t$s --frames 24 --seed $s >/dev/null; done
-bash run_target.sh n20 $N "ip fvp bidirectional" "1357 2468 3690"
-bash run_target.sh base $B "ip fvp" "1357 2468 3690"
-bash run_target.sh emb $E "ip fvp bidirectional" "1357 2468 3690"
-/usr/bin/python3 summarize.py | grep -E "^(n20|base|emb) " | tee -a /work/exp/adopt/summary.txt
+bash "$here/target_eval.sh" n20 $N "ip fvp bidirectional" "1357 2468 3690"
+bash "$here/target_eval.sh" base $B "ip fvp" "1357 2468 3690"
+bash "$here/target_eval.sh" emb $E "ip fvp bidirectional" "1357 2468 3690"

@@ -3,8 +3,7 @@
 # embedded chain's data (16 target videos labelled on frame 0, seeds 100-115; 4 source videos,
 # 500-503, labelled every 6th = "e6", or fully = "full"); then SCARED/cones/teddy/KITTI.
 T=/work/exp/labels/tistsl; P=/work/main/data/weights/source_pretrained_int8.safetensors
-M=/work/shared/data/middlebury_2003; K=/work/shared/data/kitti2015_000046; S=/work/shared/data/scared_d1_k2_590x512
-RV=/work/exp/realval
+here="$(cd "$(dirname "$0")" && pwd)"
 for s in $(seq 100 115); do [ -d data/train/v$s ] || $T synth --domain target --out data/train/v$s --frames 24 --seed $s --label-first >/dev/null; done
 for s in 500 501 502 503; do [ -d data/e6/s$s ] || $T synth --domain source --out data/e6/s$s --frames 24 --seed $s --label-every 6 >/dev/null
   [ -d data/full/s$s ] || $T synth --domain source --out data/full/s$s --frames 24 --seed $s >/dev/null; done
@@ -12,14 +11,6 @@ for job in "$@"; do   # NAME:SOURCE:STEPS:SEED
   IFS=: read n src steps seed <<< "$job"; r=runs/$n
   [ -f $r/weights.safetensors ] || $T train --stage i2v --no-video $EXTRA --init $P --data "$(ls -d data/train/v* data/$src/s* | paste -sd,)" --out $r \
      --crop 128x160 --iters 8 --clip 4 --batch 1 --steps $steps --threads 2 --seed $seed --checkpoint-every 1000 --log-every 50 > $r.log 2>&1
-  line="$n"
-  for sc in scared cones teddy kitti; do
-    case $sc in kitti) L=$K/image_2/000046_10.png; R=$K/image_3/000046_10.png; G=$RV/gt_kitti;;
-      scared) L=$S/left.png; R=$S/right.png; G=/work/exp/scared/gt;;
-      *) L=$M/$sc/im2.png; R=$M/$sc/im6.png; G=$RV/gt_$sc;; esac
-    o=pred/${n}_$sc; mkdir -p $o
-    [ -f $o.json ] || { $T predict --weights $r/student.safetensors --left $L --right $R --out $o/000000.pfm --threads 2 >/dev/null 2>&1 && $T eval --pred $o --gt $G --json $o.json >/dev/null 2>&1; }
-    line="$line $sc $(/usr/bin/python3 -c "import json;print('%.3f'%json.load(open('$o.json'))['summary']['EPE_px'])")"
-  done; echo $line | tee -a results.txt
-  (cd /work/exp/wise && bash run_target.sh labstu_$n /work/exp/labels/$r/student.safetensors "ip" "960 961 962 963")
+  T=$T "$here/real_epe.sh" "$n" $r/student.safetensors scared cones teddy kitti | tee -a results.txt
+  (cd /work/exp/wise && bash "$here/target_eval.sh" labstu_$n /work/exp/labels/$r/student.safetensors "ip" "960 961 962 963")
 done

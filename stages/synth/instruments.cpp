@@ -15,7 +15,7 @@ cv::Vec3d column(const cv::Matx33d& m, int c) { return {m(0, c), m(1, c), m(2, c
 }  // namespace
 
 Instruments::Instruments(const SynthOptions& options, double focal, uint64_t seed)
-    : radius_(options.instrument_radius_mm) {
+    : radius_(options.instrument_radius_mm), reflectance_(options.instrument_reflectance) {
   SeededRandom random(seed);
   const double half_w = 0.5 * options.width / focal, half_h = 0.5 * options.height / focal;
   for (int i = 0; i < options.instruments; ++i) {
@@ -118,7 +118,7 @@ cv::Vec3d Instruments::albedo(const cv::Vec3d& local) const {
   const double mark = std::pow(0.5 + 0.5 * std::cos(2.0 * kPi * (along - 4.0) / 6.0), 8.0);
   const double stripe = std::pow(0.5 + 0.5 * std::cos(3.0 * around), 6.0);
   const double shaft = 0.04 + 0.2 * mark + 0.05 * stripe;
-  const double grey = jaw * metal + (1.0 - jaw) * shaft;
+  const double grey = reflectance_ * (jaw * metal + (1.0 - jaw) * shaft);
   return {grey, grey, grey * 0.98};
 }
 

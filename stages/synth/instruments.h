@@ -50,7 +50,8 @@ class Instruments {
   static cv::Vec3d moved(const InstrumentHit& hit, const InstrumentPose& later);
 
   // Reflectance (B, G, R) in [0, 1] at a point of the instrument's frame: brushed metal jaws
-  // (first 4 mm), a dark shaft with printed depth marks every 6 mm and three stripes.
+  // (first 4 mm), a dark shaft with printed depth marks every 6 mm and three stripes, all scaled
+  // by instrument_reflectance (the specular highlights are not).
   cv::Vec3d albedo(const cv::Vec3d& local) const;
 
  private:
@@ -61,6 +62,7 @@ class Instruments {
   };
 
   double radius_;
+  double reflectance_;
   std::vector<Shaft> shafts_;
 };
 

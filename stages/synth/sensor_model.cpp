@@ -36,7 +36,8 @@ double SensorModel::normal(uint64_t key) const { return hashed_normal(hash_key(s
 cv::Vec3d SensorModel::gain(int frame, int view) const {
   const auto f = static_cast<uint64_t>(frame);
   // The light source flickers for both views alike; white balance drifts per sensor.
-  const double exposure = std::exp(options_.exposure_flicker * normal(hash_key(1, f)));
+  const double exposure =
+      options_.exposure * std::exp(options_.exposure_flicker * normal(hash_key(1, f)));
   cv::Vec3d g;
   for (int c = 0; c < 3; ++c) {
     const auto key = hash_key(2, f, static_cast<uint64_t>(view), static_cast<uint64_t>(c));

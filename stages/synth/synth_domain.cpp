@@ -17,10 +17,12 @@ SynthOptions apply_synth_domain(const std::string& domain, SynthOptions base) {
     base.vignetting = clean.vignetting;
     base.noise_sigma = clean.noise_sigma;
     base.shot_noise = clean.shot_noise;
+    base.exposure = clean.exposure;
     base.exposure_flicker = clean.exposure_flicker;
     base.white_balance_flicker = clean.white_balance_flicker;
     base.instruments = clean.instruments;
     base.instrument_radius_mm = clean.instrument_radius_mm;
+    base.instrument_reflectance = clean.instrument_reflectance;
     base.smoke_density = clean.smoke_density;
     base.motion_blur = clean.motion_blur;
     return base;
@@ -36,10 +38,12 @@ SynthOptions apply_synth_domain(const std::string& domain, SynthOptions base) {
     base.vignetting = 0.35;
     base.noise_sigma = 3.0;
     base.shot_noise = 0.5;
+    base.exposure = 1.0;
     base.exposure_flicker = 0.08;
     base.white_balance_flicker = 0.03;
     base.instruments = 2;
     base.instrument_radius_mm = 1.0;
+    base.instrument_reflectance = 1.0;
     base.smoke_density = 0.25;
     base.motion_blur = 0.0;
     return base;

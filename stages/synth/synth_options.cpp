@@ -68,6 +68,7 @@ void validate_synth_options(const SynthOptions& o) {
   require(finite_in(o.noise_sigma, 0.0, 64.0), "noise_sigma", "in [0, 64] grey levels",
           o.noise_sigma);
   require(finite_in(o.shot_noise, 0.0, 4.0), "shot_noise", "in [0, 4]", o.shot_noise);
+  require(finite_in(o.exposure, 0.05, 8.0), "exposure", "in [0.05, 8]", o.exposure);
   require(finite_in(o.exposure_flicker, 0.0, 1.0), "exposure_flicker", "in [0, 1]",
           o.exposure_flicker);
   require(finite_in(o.white_balance_flicker, 0.0, 1.0), "white_balance_flicker", "in [0, 1]",
@@ -75,6 +76,8 @@ void validate_synth_options(const SynthOptions& o) {
   require(o.instruments >= 0 && o.instruments <= 4, "instruments", "in [0, 4]", o.instruments);
   require(finite_in(o.instrument_radius_mm, 0.1, o.min_depth_mm / 8.0), "instrument_radius_mm",
           "in [0.1, min_depth_mm / 8] mm", o.instrument_radius_mm);
+  require(finite_in(o.instrument_reflectance, 0.05, 4.0), "instrument_reflectance",
+          "in [0.05, 4]", o.instrument_reflectance);
   require(finite_in(o.smoke_density, 0.0, 1.0), "smoke_density", "in [0, 1]", o.smoke_density);
   require(finite_in(o.motion_blur, 0.0, 1.0), "motion_blur", "in [0, 1]", o.motion_blur);
   require(o.blur_samples >= 2 && o.blur_samples <= 16, "blur_samples", "in [2, 16]",

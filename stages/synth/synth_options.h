@@ -36,10 +36,12 @@ struct SynthOptions {
   double vignetting = 0.0;             // brightness lost in the image corners, 0..0.9
   double noise_sigma = 0.0;            // sensor read noise, grey levels (std), per view and frame
   double shot_noise = 0.0;             // signal-dependent noise: std = shot_noise * sqrt(grey)
+  double exposure = 1.0;               // the sensor's mean gain on every frame, both views
   double exposure_flicker = 0.0;       // std of the frame's log exposure gain, both views
   double white_balance_flicker = 0.0;  // std of each view's per-channel log gain, per frame
   int instruments = 0;                 // rigid instrument shafts in front of the tissue, 0..4
   double instrument_radius_mm = 1.5;   // shaft radius, mm
+  double instrument_reflectance = 1.0; // scale of the instruments' reflectance (metal, shaft)
   double smoke_density = 0.0;          // peak opacity of the drifting haze, 0..1
   double motion_blur = 0.0;            // shutter time, fraction of the frame interval, 0..1
   int blur_samples = 5;                // sub-frame renders averaged when motion_blur > 0, 2..16

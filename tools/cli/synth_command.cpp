@@ -72,6 +72,8 @@ void add_realism_flags(CLI::App* command, std::vector<SynthFlag>& f, SynthOption
             "sensor read noise, grey levels std, per view and frame (noise_sigma)");
   bind_flag(command, f, s, &SynthOptions::shot_noise, "--shot-noise",
             "signal-dependent noise, std = value * sqrt(grey level)");
+  bind_flag(command, f, s, &SynthOptions::exposure, "--exposure",
+            "the sensor's mean gain, every frame and both views (1 = as lit)");
   bind_flag(command, f, s, &SynthOptions::exposure_flicker, "--exposure-flicker",
             "std of the frame's log exposure gain, both views");
   bind_flag(command, f, s, &SynthOptions::white_balance_flicker, "--white-balance-flicker",
@@ -80,6 +82,8 @@ void add_realism_flags(CLI::App* command, std::vector<SynthFlag>& f, SynthOption
             "rigid instrument shafts in front of the tissue, 0..4");
   bind_flag(command, f, s, &SynthOptions::instrument_radius_mm, "--instrument-radius",
             "instrument shaft radius, mm");
+  bind_flag(command, f, s, &SynthOptions::instrument_reflectance, "--instrument-reflectance",
+            "scale of the instruments' reflectance (1 = the default metal and shaft)");
   bind_flag(command, f, s, &SynthOptions::smoke_density, "--smoke",
             "peak opacity of the drifting smoke, 0..1 (smoke_density)");
   bind_flag(command, f, s, &SynthOptions::motion_blur, "--motion-blur",

@@ -38,6 +38,7 @@ SynthOptions photometric(SynthOptions options) {
   options.vignetting = 0.5;
   options.noise_sigma = 4.0;
   options.shot_noise = 0.5;
+  options.exposure = 1.6;
   options.exposure_flicker = 0.1;
   options.white_balance_flicker = 0.05;
   options.smoke_density = 0.8;
@@ -119,6 +120,21 @@ TEST(SynthRealism, ExposureFlickersPerFrameAndWhiteBalancePerView) {
   EXPECT_NE(balance_only.gain(3, 0)[0], balance_only.gain(3, 0)[1]);
 }
 
+TEST(SynthRealism, ExposureScalesTheGainOfEveryFrameAndView) {
+  SynthOptions options = small_options();
+  options.exposure_flicker = 0.1;
+  options.white_balance_flicker = 0.05;
+  const SensorModel as_lit(options, 5);
+  options.exposure = 2.0;
+  const SensorModel brighter(options, 5);
+  for (int t = 0; t < 3; ++t) {
+    for (int view = 0; view < 2; ++view) {
+      const cv::Vec3d a = as_lit.gain(t, view), b = brighter.gain(t, view);
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(b[c], 2.0 * a[c], 1e-12) << t << " " << view;
+    }
+  }
+}
+
 SynthOptions with_instruments() {
   SynthOptions options = small_options();
   options.instruments = 2;
@@ -162,6 +178,22 @@ TEST(SynthRealism, InstrumentsAreInFrontWithTheirOwnDisparityInBothViews) {
   // What remains is bilinear sampling across the shaft's silhouette and its markings.
   EXPECT_LT(error, 3.0);
   EXPECT_GT(tissue_disparity_error, 20.0 * error);
+}
+
+// A darker instrument changes the instrument's pixels only, in proportion (matte: no highlights).
+TEST(SynthRealism, InstrumentReflectanceScalesTheInstrumentsOnly) {
+  SynthOptions options = with_instruments();
+  const SynthFrame as_made = SyntheticVideo(options).render(1);
+  options.instrument_reflectance = 0.5;
+  const SynthFrame darker = SyntheticVideo(options).render(1);
+  EXPECT_EQ(max_difference(as_made.disparity, darker.disparity), 0.0);
+  EXPECT_EQ(max_difference(as_made.instrument, darker.instrument), 0.0);
+  const cv::Mat tissue = as_made.instrument == 0;
+  EXPECT_EQ(cv::norm(as_made.left, darker.left, cv::NORM_INF, tissue), 0.0);
+  const cv::Mat tool = as_made.instrument != 0;
+  const double ratio = cv::mean(darker.left, tool)[1] / cv::mean(as_made.left, tool)[1];
+  std::cout << "instrument grey ratio at reflectance 0.5: " << ratio << "\n";
+  EXPECT_NEAR(ratio, 0.5, 0.05);
 }
 
 TEST(SynthRealism, InstrumentFlowFollowsTheirRigidMotion) {
@@ -245,6 +277,10 @@ TEST(SynthOptions, RealismOptionsAreValidatedWithOneLineNamingTheOption) {
             "synth option noise_sigma must be in [0, 64] grey levels, got -1");
   EXPECT_EQ(message([](SynthOptions& o) { o.label_every = 0; }),
             "synth option label_every must be >= 1, got 0");
+  EXPECT_EQ(message([](SynthOptions& o) { o.exposure = 0; }),
+            "synth option exposure must be in [0.05, 8], got 0");
+  EXPECT_EQ(message([](SynthOptions& o) { o.instrument_reflectance = 5; }),
+            "synth option instrument_reflectance must be in [0.05, 4], got 5");
   EXPECT_EQ(message([](SynthOptions& o) { o.smoke_density = 1.5; }),
             "synth option smoke_density must be in [0, 1], got 1.5");
 }

@@ -46,7 +46,7 @@
 # With momentum 0.999 the teacher (weights.safetensors) hardly moves in 60 steps, so the models
 # of this pilot are the students (student.safetensors), N<s>'s too.
 #
-# usage: tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
+# usage: [APPEARANCE=preset|varied] tools/train_target_checkpoint.sh [WORK_DIR]   (default: out/target_training); about
 # 80 minutes on an idle 2-core machine for the second pilot, 60 for the fifth. Stages whose
 # weights exist are skipped, interrupted ones resume; P=FILE starts from other weights;
 # STAGES="B BL1 ..." runs only the named ones (default: all; "fifth" = B BL1 BL2 BL3 and the
@@ -63,9 +63,37 @@ cp "$root/build/tistsl" "$bin"  # rebuilding the project while this runs cannot 
 
 p="${P:-$root/data/weights/source_pretrained_int8.safetensors}"
 
+# APPEARANCE=varied (the eighth pilot, data/weights/README.md): each training video gets its own
+# camera exposure and instrument reflectance, so that brightness stops telling the instruments
+# (near) from the tissue (far), which in the preset alone is always so and which real images
+# (SCARED: bright tissue) punish. Drawn once, log-uniform, exposure in [1, 2.2] and reflectance in
+# [0.25, 1] (Python's random.Random(seed)); written out so that no other tool is needed.
+varied_appearance="
+100 1.122 0.470
+101 1.581 0.327
+102 1.124 0.587
+103 2.164 0.471
+104 2.132 0.837
+105 1.998 0.406
+106 1.751 0.872
+107 1.215 0.560
+108 1.108 0.774
+109 1.247 0.473
+110 2.089 0.428
+111 1.920 0.336
+112 1.461 0.629
+113 1.024 0.832
+114 1.209 0.286
+115 2.027 0.328"
 for s in $(seq 100 115); do
-  [ -d "$work/train/v$s" ] ||
-    "$bin" synth --domain target --out "$work/train/v$s" --frames 24 --seed "$s" --label-first
+  [ -d "$work/train/v$s" ] && continue
+  appearance=()
+  if [ "${APPEARANCE:-preset}" = varied ]; then
+    read -r _ exposure reflectance < <(grep "^$s " <<< "$varied_appearance")
+    appearance=(--exposure "$exposure" --instrument-reflectance "$reflectance")
+  fi
+  "$bin" synth --domain target "${appearance[@]}" --out "$work/train/v$s" --frames 24 --seed "$s" \
+    --label-first
 done
 for s in 500 501 502 503; do
   [ -d "$work/source/s$s" ] ||

@@ -104,19 +104,23 @@ std::map<std::string, torch::Tensor> decode_weights(
 
 namespace {
 
-// Writes float32 `state` to `out` under `storage`, with `file`'s metadata and "weight_storage".
+// Writes float32 `state` to `out` under `storage`, with `file`'s metadata, "weight_storage" and
+// `set_metadata`.
 void write_weight_file(SafetensorsFile& file, const std::map<std::string, torch::Tensor>& state,
-                       WeightStorage storage, const std::string& out) {
+                       WeightStorage storage, const std::string& out,
+                       const std::map<std::string, std::string>& set_metadata) {
   const auto encoded = encode_weights(state, storage);
   file.metadata["weight_storage"] = weight_storage_name(storage);
+  for (const auto& [key, value] : set_metadata) file.metadata[key] = value;
   write_safetensors(out, {encoded.begin(), encoded.end()}, file.metadata);
 }
 
 }  // namespace
 
-void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage) {
+void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage,
+                         const std::map<std::string, std::string>& set_metadata) {
   SafetensorsFile file = read_safetensors(in);
-  write_weight_file(file, decode_weights(file.tensors, in), storage, out);
+  write_weight_file(file, decode_weights(file.tensors, in), storage, out, set_metadata);
 }
 
 std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, torch::Tensor>& a,
@@ -147,7 +151,8 @@ std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, t
 }
 
 void blend_weight_files(const std::string& in, const std::string& other, double weight,
-                        const std::string& out, WeightStorage storage) {
+                        const std::string& out, WeightStorage storage,
+                        const std::map<std::string, std::string>& set_metadata) {
   SafetensorsFile file = read_safetensors(in);
   const SafetensorsFile partner = read_safetensors(other);
   const auto blended = blend_weights(decode_weights(file.tensors, in),
@@ -156,7 +161,7 @@ void blend_weight_files(const std::string& in, const std::string& other, double 
   std::ostringstream weight_text;
   weight_text << std::setprecision(15) << weight;  // 0.1 as "0.1", 1e-7 as "1e-07"
   file.metadata["blend_weight"] = weight_text.str();
-  write_weight_file(file, blended, storage, out);
+  write_weight_file(file, blended, storage, out, set_metadata);
 }
 
 }  // namespace tistsl::model

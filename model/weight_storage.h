@@ -41,9 +41,11 @@ std::map<std::string, torch::Tensor> decode_weights(
     const std::map<std::string, torch::Tensor>& file, const std::string& source_name);
 
 // Rewrites the weight file `in` as `out` (atomically) under `storage`, decoding `in` first (any
-// storage) and keeping its metadata, with "weight_storage" set. Throws as read_safetensors and
-// decode_weights do.
-void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage);
+// storage) and keeping its metadata, with "weight_storage" set and each entry of `set_metadata`
+// written over it (e.g. an inference option such as "temporal_filter"). Throws as
+// read_safetensors and decode_weights do.
+void convert_weight_file(const std::string& in, const std::string& out, WeightStorage storage,
+                         const std::map<std::string, std::string>& set_metadata = {});
 
 // Weight-space blending (as in WiSE-FT, Wortsman et al., CVPR 2022): (1 - weight) * a + weight * b
 // for every floating tensor, a's for every integer tensor. `a` and `b` must hold the same keys
@@ -54,8 +56,9 @@ std::map<std::string, torch::Tensor> blend_weights(const std::map<std::string, t
                                                    double weight, const std::string& b_name);
 
 // convert_weight_file with `in` blended toward `other` first: `in`'s metadata, plus
-// "blended_with" (other's file name) and "blend_weight".
+// "blended_with" (other's file name) and "blend_weight", then `set_metadata`.
 void blend_weight_files(const std::string& in, const std::string& other, double weight,
-                        const std::string& out, WeightStorage storage);
+                        const std::string& out, WeightStorage storage,
+                        const std::map<std::string, std::string>& set_metadata = {});
 
 }  // namespace tistsl::model

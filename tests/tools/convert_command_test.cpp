@@ -6,6 +6,7 @@
 #include <string>
 
 #include "model/options.h"
+#include "model/safetensors.h"
 #include "model/tis_stereo.h"
 #include "model/weights.h"
 #include "tests/test_paths.h"
@@ -91,6 +92,32 @@ TEST(ConvertCommand, BlendIsTheWeightedMeanOfTwoNetworksParameterByParameter) {
   }
   EXPECT_LT(worst, 1e-6);
   EXPECT_GT(moved, 1e-3);  // the blend is not just a copy of --in
+}
+
+// The temporal filter stored as the weights' own inference default, and kept when not given.
+TEST(ConvertCommand, TemporalFilterIsWrittenIntoTheMetadataAndKeptOtherwise) {
+  const fs::path dir = tistsl::testing::scratch_dir("convert_command_filter");
+  model::TisStereo network(model::TisOptions::small());
+  const std::string f32 = (dir / "f32.safetensors").string();
+  model::save_weights(*network, f32);
+  const std::string set = (dir / "set.safetensors").string();
+  const CommandResult run = run_tistsl("convert --in " + f32 + " --out " + set +
+                                       " --temporal-filter 0.3 --temporal-filter-px 2.5");
+  ASSERT_EQ(run.status, 0) << run.output;
+  EXPECT_NE(run.output.find("temporal_filter 0.3"), std::string::npos) << run.output;
+  const model::SafetensorsFile written = model::read_safetensors(set);
+  EXPECT_EQ(written.metadata.at("temporal_filter"), "0.3");
+  EXPECT_EQ(written.metadata.at("temporal_filter_px"), "2.5");
+  const std::string kept = (dir / "kept.safetensors").string();
+  ASSERT_EQ(run_tistsl("convert --in " + set + " --out " + kept + " --storage f16").status, 0);
+  EXPECT_EQ(model::read_safetensors(kept).metadata.at("temporal_filter"), "0.3");
+  const std::string bad = (dir / "bad.safetensors").string();
+  const CommandResult out_of_range =
+      run_tistsl("convert --in " + f32 + " --out " + bad + " --temporal-filter 1.5");
+  EXPECT_NE(out_of_range.status, 0);
+  EXPECT_NE(out_of_range.output.find("--temporal-filter"), std::string::npos)
+      << out_of_range.output;
+  EXPECT_FALSE(fs::exists(bad));
 }
 
 TEST(ConvertCommand, BlendingAnotherArchitectureIsOneErrorLineAndWritesNothing) {

@@ -206,6 +206,9 @@ TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
   const double sgbm_epe = read_json(out + "/sgbm/run.json")["ground_truth"]["epe_px"].get<double>();
   std::cout << "sample EPE: embedded checkpoint " << tis_epe << " px, SGBM " << sgbm_epe << " px\n";
   EXPECT_LT(tis_epe, sgbm_epe);
+  // The sample's EPE with the defaults stays at or below 0.35 px (0.341 in bf16, 0.340 in fp32 with
+  // the stored temporal filter 0.4; 0.378 with the 0.6 it was trained with: data/weights/README.md).
+  EXPECT_LE(tis_epe, 0.35);
 }
 
 // One rule for every command with matcher flags (tools/cli/matcher_flags.h): no --weights means
@@ -234,7 +237,7 @@ TEST(InferCommand, MatcherTisWithoutWeightsRunsTheEmbeddedCheckpointAsBenchDoes)
 }
 
 // --temporal-filter overrides the weights' own filter for one run: the embedded checkpoint's
-// (0.6, 4 px) given explicitly changes nothing, 0 gives the paper's FVP, which differs from the
+// (0.4, 4 px) given explicitly changes nothing, 0 gives the paper's FVP, which differs from the
 // second frame on; the run says so, and a bad value is one line naming the rule.
 TEST(InferCommand, TemporalFilterFlagsOverrideTheWeightsOwn) {
   const std::string video = synthetic_directory("infer_temporal_filter", 64, 64, 3);
@@ -254,7 +257,7 @@ TEST(InferCommand, TemporalFilterFlagsOverrideTheWeightsOwn) {
     return frames;
   };
   const std::vector<cv::Mat> own = run("own", "");
-  const std::vector<cv::Mat> same = run("same", "--temporal-filter 0.6 --temporal-filter-px 4");
+  const std::vector<cv::Mat> same = run("same", "--temporal-filter 0.4 --temporal-filter-px 4");
   const std::vector<cv::Mat> paper = run("paper", "--temporal-filter 0");
   ASSERT_EQ(own.size(), 3u);
   ASSERT_EQ(same.size(), 3u);

@@ -3,10 +3,8 @@
 # embedded checkpoint and baseline: sample, SCARED/Middlebury/KITTI, validation 960-963, fresh videos.
 T=/work/main/build/tistsl; W=/work/main/data/weights; N=/work/exp/adopt/emb0.2_int8.safetensors
 E=$W/tistsl_small_synthetic_int8.safetensors; B=$W/baseline_no_video_int8.safetensors
-SV=/work/main/data/sample_video
-for p in auto fp32; do o=sample20_$p; [ -f $o.json ] || { $T infer $SV --out $o --weights $N --precision $p --threads 2 --no-vis --no-video >/dev/null 2>&1; $T eval --pred $o/disparity --gt $SV/disparity --json $o.json >/dev/null 2>&1; }
-  echo "sample $p $(/usr/bin/python3 -c "import json;d=json.load(open('$o.json'))['summary'];print('%.4f'%d['EPE_px'])")" | tee -a summary.txt; done
 here="$(cd "$(dirname "$0")" && pwd)"
+for p in auto fp32; do "$here/sample_epe.sh" 20_$p $N --precision $p | tee -a summary.txt; done
 "$here/real_epe.sh" emb20 $N cones teddy kitti scared | tee -a summary.txt
 cd /work/exp/wise
 bash "$here/target_eval.sh" n20 $N "ip fvp bidirectional" "960 961 962 963"

@@ -13,10 +13,8 @@ C=$R/eval/candidate${seed}_int8.safetensors; CB=$R/eval/baseline${seed}_int8.saf
 mkdir -p $R/eval && cd $R/eval
 [ -f $C ] || $T convert --in $R/runs/MV$seed/student.safetensors --out $C --storage int8 >/dev/null
 [ -f $CB ] || $T convert --in $R/runs/N$seed/student.safetensors --out $CB --storage int8 >/dev/null
-SV=/work/main/data/sample_video
 for m in candidate$sfx:$C embedded:$E; do n=${m%%:*}; w=${m#*:}
-  for p in auto fp32; do o=sample_${n}_$p; [ -f $o.json ] || { $T infer $SV --out $o --weights $w --precision $p --threads 2 --no-vis --no-video >/dev/null 2>&1; $T eval --pred $o/disparity --gt $SV/disparity --json $o.json >/dev/null 2>&1; }
-    echo "sample $n $p $(/usr/bin/python3 -c "import json;d=json.load(open('$o.json'))['summary'];print('%.4f'%d['EPE_px'])")" | tee -a summary.txt; done
+  for p in auto fp32; do "$here/sample_epe.sh" ${n}_$p $w --precision $p | tee -a summary.txt; done
 done
 "$here/real_epe.sh" cand$tag$sfx $C scared cones teddy kitti | tee -a summary.txt
 "$here/real_epe.sh" base$tag$sfx $CB scared cones teddy kitti | tee -a summary.txt

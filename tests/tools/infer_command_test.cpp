@@ -206,8 +206,9 @@ TEST(InferCommand, WithoutWeightsUsesTheEmbeddedCheckpoint) {
   const double sgbm_epe = read_json(out + "/sgbm/run.json")["ground_truth"]["epe_px"].get<double>();
   std::cout << "sample EPE: embedded checkpoint " << tis_epe << " px, SGBM " << sgbm_epe << " px\n";
   EXPECT_LT(tis_epe, sgbm_epe);
-  // The sample's EPE with the defaults stays at or below 0.35 px (0.341 in bf16, 0.340 in fp32 with
-  // the stored temporal filter 0.4; 0.378 with the 0.6 it was trained with: data/weights/README.md).
+  // The sample's EPE with the defaults stays at or below 0.35 px (the ninth pilot's soup: 0.257 in
+  // bf16, 0.256 in fp32 with the stored temporal filter 0.4; the checkpoint before it 0.341:
+  // data/weights/README.md).
   EXPECT_LE(tis_epe, 0.35);
 }
 

@@ -21,3 +21,14 @@ for s in seeds:
     a = '%.3f' % bi['confidence_auroc'] if bi else '-'
     print(f"| {s} | {f(ip)} | {f(fv)} | {a} | {f(bip)} | {f(bfv)} | {''.join('y' if o else 'n' for o in ok)} |")
 print(f'all three criteria hold on {held} of {len(seeds)} videos')
+# Relative changes over the videos that have every run: FVP against IP and against the baseline's FVP.
+full = [s for s in seeds if all(r.get(k) for k in ((cand, s, 'ip'), (cand, s, 'fvp'), (cand, s, 'bidirectional'), (base, s, 'fvp')))]
+def change(num, den, key):
+    c = [r[(cand, s, num)][key] / r[den(s)][key] - 1 for s in full]
+    return f"mean {100 * sum(c) / len(c):+.1f}% ({100 * min(c):+.1f} to {100 * max(c):+.1f}), lower on {sum(x < 0 for x in c)} of {len(c)}"
+if full:
+    for key in ('EPE_px', 'TEPE_px'):
+        print(f"FVP against IP, {key}: {change('fvp', lambda s: (cand, s, 'ip'), key)}")
+        print(f"FVP against the baseline's FVP, {key}: {change('fvp', lambda s: (base, s, 'fvp'), key)}")
+    a = [r[(cand, s, 'bidirectional')]['confidence_auroc'] for s in full]
+    print(f"AUROC mean {sum(a) / len(a):.3f} ({min(a):.3f} to {max(a):.3f})")

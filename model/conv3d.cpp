@@ -1,6 +1,9 @@
 #include "model/conv3d.h"
 
 #include <ATen/ops/mkldnn_convolution.h>
+#include <c10/core/impl/LocalDispatchKeySet.h>
+
+#include "model/precision.h"
 
 namespace tistsl::model {
 
@@ -21,6 +24,26 @@ torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
                                 bias.defined() ? c10::optional<at::Tensor>(bias) : c10::nullopt,
                                 {padding, padding, padding}, {stride, stride, stride}, {1, 1, 1},
                                 1);
+}
+
+torch::Tensor one_output_conv3d_3x3x3(const torch::Tensor& input, const torch::Tensor& weight) {
+  TORCH_CHECK(weight.dim() == 5 && weight.size(0) == 1 && weight.size(2) == 3 &&
+                  weight.size(3) == 3 && weight.size(4) == 3,
+              "one_output_conv3d_3x3x3 needs a [1,C,3,3,3] weight, got ", weight.sizes());
+  // conv3d on a float32 CPU input bypasses autocast (the oneDNN call above); so does this.
+  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
+  const int64_t b = input.size(0), c = input.size(1), d = input.size(2), h = input.size(3),
+                w = input.size(4);
+  // [B,C,D,H,W] -> [B*D,C,H,W]; [1,C,3,3,3] -> [3,C,3,3], output k = the weight's depth tap k
+  const torch::Tensor planes = input.transpose(1, 2).reshape({b * d, c, h, w});
+  const torch::Tensor taps_weight = weight[0].transpose(0, 1).to(input.scalar_type()).contiguous();
+  const torch::Tensor taps =
+      at_least_float32(torch::conv2d(planes, taps_weight, {}, 1, 1)).view({b, d, 3, h, w});
+  // out[z] = tap 0 of plane z-1 + tap 1 of plane z + tap 2 of plane z+1 (zero outside)
+  torch::Tensor out = taps.select(2, 1).clone();
+  out.narrow(1, 1, d - 1).add_(taps.select(2, 0).narrow(1, 0, d - 1));
+  out.narrow(1, 0, d - 1).add_(taps.select(2, 2).narrow(1, 1, d - 1));
+  return out;
 }
 
 namespace {

@@ -23,6 +23,15 @@ torch::Tensor sample_along_x(const torch::Tensor& img, const torch::Tensor& x) {
                             .align_corners(true));
 }
 
+// (even + odd) / 2, bit for bit the pool's sums and halvings, straight into a contiguous tensor:
+// avg_pool2d takes an [N,C,1,W] input for channels-last (its H is 1), and the copy back to
+// contiguous cost as much as the pool.
+torch::Tensor pool_pairs(const torch::Tensor& x) {
+  const int64_t half = x.size(3) / 2;
+  const torch::Tensor pairs = x.narrow(3, 0, 2 * half).unflatten(3, {half, 2});
+  return torch::add(pairs.select(4, 0), pairs.select(4, 1)).mul_(0.5);
+}
+
 CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_left,
                                                      const torch::Tensor& match_right,
                                                      const torch::Tensor& gev, int64_t radius,
@@ -47,8 +56,8 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_
   gev_pyramid_.push_back(volume);
   corr_pyramid_.push_back(corr);
   for (int64_t i = 1; i < levels; ++i) {
-    volume = F::avg_pool2d(volume, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2})).contiguous();
-    corr = F::avg_pool2d(corr, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2})).contiguous();
+    volume = pool_pairs(volume);
+    corr = pool_pairs(corr);
     gev_pyramid_.push_back(volume);
     corr_pyramid_.push_back(corr);
   }

@@ -42,4 +42,8 @@ class CombinedGeoEncodingVolume {
 // align_corners, zero outside. img [N,C,1,W], x [N,1,K,1] -> [N,C,1,K]
 torch::Tensor sample_along_x(const torch::Tensor& img, const torch::Tensor& x);
 
+// The pyramid's next level: avg_pool2d with kernel and stride (1, 2) on [N,C,1,W], same numbers,
+// as a contiguous [N,C,1,W/2]. Differentiable.
+torch::Tensor pool_pairs(const torch::Tensor& x);
+
 }  // namespace tistsl::model

@@ -117,8 +117,10 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   volume = corr_feature_att->forward(corr_stem->forward(volume), features_left[0]);
   const torch::Tensor gev = cost_agg->forward(volume, features_left);
   // [B,1,D,H,W] -> [B,D,H,W], softmax over disparity
-  const torch::Tensor probability =
-      torch::softmax(conv3d(gev, classifier->weight, {}, 1, 1).squeeze(1), 1);
+  const torch::Tensor logits = torch::GradMode::is_enabled()
+                                   ? conv3d(gev, classifier->weight, {}, 1, 1).squeeze(1)
+                                   : one_output_conv3d_3x3x3(gev, classifier->weight);
+  const torch::Tensor probability = torch::softmax(logits, 1);
   encoding.init_disp = disparity_regression(probability);
   if (outputs == Outputs::kTraining) {
     const torch::Tensor xspx = spx_2->forward(spx_4->forward(features_left[0]), encoding.stem_2x);

@@ -78,8 +78,18 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   const torch::Tensor hx = torch::cat(parts, 1);
   const torch::Tensor z = convz->forward(hx).add_(context[0]).sigmoid_();
   const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
-  parts[0] = (r * h).to(type);
-  const torch::Tensor q = convq->forward(torch::cat(parts, 1)).add_(context[2]).tanh_();
+  torch::Tensor rhx;
+  if (torch::GradMode::is_enabled()) {
+    parts[0] = (r * h).to(type);
+    rhx = torch::cat(parts, 1);
+  } else {
+    // Inference: hx is done with, and only its state channels change, so r h is written over
+    // them instead of concatenating all the inputs again. The same numbers where the state is
+    // already in the convolution type (float32, or bf16 video and IP states).
+    rhx = hx;
+    rhx.narrow(1, 0, h.size(1)).mul_(r);
+  }
+  const torch::Tensor q = convq->forward(rhx).add_(context[2]).tanh_();
   // (1 - z) h + z q in the state's type, as one fused lerp (addcmul on a fresh q - h was ~10x
   // slower on the CPU).
   return torch::lerp(h, q.to(h.scalar_type()), z.to(h.scalar_type()));
@@ -98,10 +108,27 @@ torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch:
   // One-channel input and weight leave the layout open; this one follows the geometry's.
   const torch::Tensor disp_in = in_layout_of(disp, cor);
   const torch::Tensor dis = convd2->forward(convd1->forward(disp_in).relu_()).relu_();
+  if (!torch::GradMode::is_enabled()) return motion_with_disparity(cor, dis, disp_in);
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
   // The motion features only enter the GRU's convolutions, so the raw disparity may take their
   // type (bf16 under autocast) instead of promoting all 128 channels to fp32.
   return torch::cat({out, disp_in.to(convolution_type(disp))}, 1);
+}
+
+torch::Tensor MotionEncoderImpl::motion_with_disparity(const torch::Tensor& cor,
+                                                      const torch::Tensor& dis,
+                                                      const torch::Tensor& disp) {
+  // Inference: the 127-output convolution padded to 128 outputs (a zero filter and bias) runs at
+  // the vector units' full rate, ~10% faster, and its spare channel takes the disparity in place
+  // of the concatenation below. relu(0) = 0 is overwritten, so the result is the same.
+  const torch::Tensor weight = torch::constant_pad_nd(conv->weight, {0, 0, 0, 0, 0, 0, 0, 1});
+  const torch::Tensor bias = torch::constant_pad_nd(conv->bias, {0, 1});
+  torch::Tensor out = torch::conv2d(torch::cat({cor, dis}, 1),
+                                    weight.contiguous(conv->weight.suggest_memory_format()), bias,
+                                    1, 1)
+                          .relu_();
+  out.narrow(1, out.size(1) - 1, 1).copy_(disp);
+  return out;
 }
 
 DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {

@@ -37,6 +37,11 @@ class MotionEncoderImpl : public torch::nn::Module {
   torch::nn::Conv2d convd1{nullptr};
   torch::nn::Conv2d convd2{nullptr};
   torch::nn::Conv2d conv{nullptr};
+
+ private:
+  // relu(conv(cat(cor, dis))) with the disparity as its last channel, at inference.
+  torch::Tensor motion_with_disparity(const torch::Tensor& cor, const torch::Tensor& dis,
+                                      const torch::Tensor& disp);
 };
 TORCH_MODULE(MotionEncoder);
 

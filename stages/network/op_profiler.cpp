@@ -19,6 +19,7 @@ struct OpProfiler::State {
   std::mutex mutex;
   std::map<std::string, OpStat> stats;
   std::map<std::string, OpStat> convolutions;  // by shape
+  std::map<std::string, OpStat> others;        // every other operator, by name and input shapes
   double flop = 0;
 };
 
@@ -30,6 +31,7 @@ thread_local int phased_transpose_depth = 0;  // inside model::conv_transpose2d_
 
 struct Started : at::ObserverContext {
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  std::string shaped;  // shaped_key, taken at the start: the inputs may be gone at the end
 };
 
 double product(c10::IntArrayRef sizes, size_t from) {
@@ -69,8 +71,31 @@ std::string convolution_key(const at::RecordFunction& fn) {
   return c10::str("conv ", inputs[0].toTensor().sizes(), " * ", inputs[1].toTensor().sizes());
 }
 
+// "aten::cat [1, 64, 64, 80] [1, 128, 64, 80]": the name and the sizes of the tensor inputs
+// (those of a tensor list too), so that a copy or a concatenation can be traced to its layer.
+std::string shaped_key(const at::RecordFunction& fn) {
+  std::string key = fn.name();
+  for (const c10::IValue& input : fn.inputs()) {
+    if (input.isTensor()) {
+      const at::Tensor& t = input.toTensor();
+      if (t.defined()) key += c10::str(" ", t.sizes());
+    } else if (input.isTensorList()) {
+      for (const at::Tensor& t : input.toTensorVector()) {
+        if (t.defined()) key += c10::str(" ", t.sizes());
+      }
+    }
+  }
+  return key;
+}
+
 bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution";
+}
+
+// The convolution entry points, which the convolution shapes already list.
+bool is_convolution_call(const char* name) {
+  return std::strncmp(name, "aten::conv", 10) == 0 || is_convolution(name) ||
+         std::strcmp(name, "aten::_convolution") == 0;
 }
 
 bool is_phased_transpose(const char* name) {
@@ -80,7 +105,12 @@ bool is_phased_transpose(const char* name) {
 std::unique_ptr<at::ObserverContext> on_start(const at::RecordFunction& fn) {
   if (is_convolution(fn.name())) ++convolution_depth;
   if (is_phased_transpose(fn.name())) ++phased_transpose_depth;
-  return std::make_unique<Started>();
+  auto started = std::make_unique<Started>();
+  // With inputs recorded (count_flop), the operators outside convolutions by shape.
+  if (convolution_depth == 0 && fn.needsInputs() && !is_convolution_call(fn.name())) {
+    started->shaped = shaped_key(fn);
+  }
+  return started;
 }
 
 void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
@@ -102,8 +132,9 @@ void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
              (phased_transpose_depth > 0 ? 4.0 / 9.0 : 1.0);
       if (flop > 0) shape = convolution_key(fn);
     }
-  } else if (name == "aten::bmm" && convolution_depth == 0) {
-    flop = bmm_flop(fn);
+  } else {
+    if (name == "aten::bmm" && convolution_depth == 0) flop = bmm_flop(fn);
+    shape = static_cast<Started*>(context)->shaped;
   }
   std::lock_guard<std::mutex> lock(state->mutex);
   OpStat& stat = state->stats[name];
@@ -112,7 +143,7 @@ void on_end(const at::RecordFunction& fn, at::ObserverContext* context) {
   stat.seconds += seconds;
   state->flop += flop;
   if (!shape.empty()) {
-    OpStat& by_shape = state->convolutions[shape];
+    OpStat& by_shape = (is_convolution(name) ? state->convolutions : state->others)[shape];
     by_shape.name = shape;
     by_shape.calls += 1;
     by_shape.seconds += seconds;
@@ -160,6 +191,12 @@ std::vector<OpStat> OpProfiler::convolution_stats() const {
   return by_decreasing_time(state->convolutions);
 }
 
+std::vector<OpStat> OpProfiler::other_stats() const {
+  State* state = active.load();
+  std::lock_guard<std::mutex> lock(state->mutex);
+  return by_decreasing_time(state->others);
+}
+
 double OpProfiler::flop() const {
   State* state = active.load();
   std::lock_guard<std::mutex> lock(state->mutex);
@@ -171,6 +208,7 @@ void OpProfiler::reset() {
   std::lock_guard<std::mutex> lock(state->mutex);
   state->stats.clear();
   state->convolutions.clear();
+  state->others.clear();
   state->flop = 0;
 }
 

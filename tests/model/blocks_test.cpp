@@ -3,6 +3,7 @@
 
 #include <iostream>
 
+#include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
 #include "model/cost_volume.h"
 #include "model/geometry.h"
@@ -81,6 +82,21 @@ TEST(GeoLookup, PixelLoopMatchesTheSampler) {
   }
 }
 
+TEST(GeoPyramid, PoolPairsIsTheOfficialPoolBitForBit) {
+  torch::manual_seed(4);
+  namespace F = torch::nn::functional;
+  for (const auto type : {torch::kFloat32, torch::kDouble}) {
+    for (const int64_t width : {48, 23}) {  // an odd width drops its last column, as the pool
+      const torch::Tensor x = torch::randn({30, 8, 1, width}, torch::TensorOptions().dtype(type));
+      const torch::Tensor pooled = pool_pairs(x);
+      EXPECT_TRUE(pooled.is_contiguous());
+      EXPECT_TRUE(
+          torch::equal(pooled, F::avg_pool2d(x, F::AvgPool2dFuncOptions({1, 2}).stride({1, 2}))))
+          << width;
+    }
+  }
+}
+
 TEST(GeoLookup, GradientsTakeTheSampler) {
   const torch::Tensor gev = torch::randn({1, 8, 12, 2, 8}).requires_grad_();
   const CombinedGeoEncodingVolume volume(torch::randn({1, 16, 2, 8}), torch::randn({1, 16, 2, 8}),
@@ -101,6 +117,22 @@ TEST(ConvTranspose2d, PhasesAsOneConvolutionMatchLibTorch) {
       const torch::Tensor got = conv_transpose2d_k4s2p1(input, weight, b);
       ASSERT_EQ(got.sizes(), expected.sizes());
       EXPECT_LT((got - expected).abs().max().item<double>(), 1e-4);
+    }
+  }
+}
+
+TEST(Conv3d, OneOutputDepthTapsMatchTheConvolution) {
+  torch::manual_seed(6);
+  for (const auto type : {torch::kFloat32, torch::kDouble}) {
+    const auto options = torch::TensorOptions().dtype(type);
+    const torch::Tensor weight = torch::randn({1, 5, 3, 3, 3}, options);
+    for (const int64_t depth : {7, 1}) {  // one plane: only the centre depth tap
+      const torch::Tensor input = torch::randn({2, 5, depth, 6, 9}, options);
+      const torch::Tensor expected = torch::conv3d(input, weight, {}, 1, 1).squeeze(1);
+      const torch::Tensor got = one_output_conv3d_3x3x3(input, weight);
+      ASSERT_EQ(got.sizes(), expected.sizes());
+      EXPECT_LT((got - expected).abs().max().item<double>(), type == torch::kDouble ? 1e-12 : 1e-4);
+      EXPECT_GT(expected.abs().max().item<double>(), 1.0);
     }
   }
 }
@@ -143,6 +175,44 @@ TEST(DispHead, InferenceTapsMatchTheConvolution) {
     ASSERT_EQ(got.sizes(), reference.sizes());
     EXPECT_LT((got - reference).abs().max().item<double>(), 1e-5);
     EXPECT_GT(reference.abs().max().item<double>(), 1e-2);  // not a comparison of zeros
+  }
+}
+
+// Inference writes r h over the concatenation's state channels instead of concatenating again.
+TEST(ConvGru, InferenceReusesTheConcatenationWithTheSameResult) {
+  torch::manual_seed(15);
+  ConvGRU gru(8, 12);
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const auto input = [&](int64_t channels) {
+      return torch::randn({2, channels, 5, 7}).contiguous(format);
+    };
+    const torch::Tensor h = input(8);
+    const GruContext context{input(8), input(8), input(8)};
+    const std::vector<torch::Tensor> inputs{input(5), input(7)};
+    const torch::Tensor reference = gru->forward(h, context, inputs);  // gradients on
+    torch::NoGradGuard no_grad;
+    const torch::Tensor h_before = h.clone();
+    const torch::Tensor got = gru->forward(h, context, inputs);
+    EXPECT_LT((got - reference).abs().max().item<double>(), 1e-6);
+    EXPECT_TRUE(torch::equal(h, h_before));  // the caller's state is not written over
+    EXPECT_GT((reference - h).abs().max().item<double>(), 1e-2);
+  }
+}
+
+// Inference pads the 127-output convolution to 128 and writes the disparity into the spare one.
+TEST(MotionEncoder, InferenceWritesTheDisparityIntoThePaddedOutput) {
+  torch::manual_seed(16);
+  MotionEncoder encoder(18);
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const torch::Tensor disp = torch::rand({2, 1, 6, 10}) * 20;
+    const torch::Tensor geo = torch::randn({2, 18, 6, 10}).contiguous(format);
+    const torch::Tensor reference = encoder->forward(disp, geo);  // gradients on: concatenation
+    torch::NoGradGuard no_grad;
+    const torch::Tensor got = encoder->forward(disp, geo);
+    ASSERT_EQ(got.sizes(), reference.sizes());
+    EXPECT_LT((got - reference).abs().max().item<double>(), 1e-5);
+    EXPECT_TRUE(torch::equal(got.select(1, 127), disp.select(1, 0)));
+    EXPECT_GT(reference.narrow(1, 0, 127).abs().max().item<double>(), 1e-2);
   }
 }
 

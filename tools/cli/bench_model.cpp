@@ -54,7 +54,8 @@ double reference_conv_gflops(const torch::Device& device, stages::Precision prec
 
 // The figures as one JSON line or aligned text, then the slowest operators when profiled.
 void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& ops,
-                  const std::vector<stages::OpStat>& convolutions, const BenchModelOptions& o) {
+                  const std::vector<stages::OpStat>& convolutions,
+                  const std::vector<stages::OpStat>& others, const BenchModelOptions& o) {
   if (o.json) {
     std::cout << out.dump() << "\n";
   } else {
@@ -76,12 +77,17 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
       std::cout << "  " << std::left << std::setw(48) << c.name << std::setw(12) << c.seconds
                 << std::setw(6) << c.calls << rate.str() << "\n";
     }
+    std::cout << "slowest other operators by input shapes (inclusive seconds, calls):\n";
+    for (size_t i = 0; i < std::min<size_t>(others.size(), 60); ++i) {
+      std::cout << "  " << std::left << std::setw(72) << others[i].name << std::setw(12)
+                << others[i].seconds << others[i].calls << "\n";
+    }
   }
 }
 
 struct ProfiledPasses {
   double gflop = 0;                               // of one pass (a fused one when streaming)
-  std::vector<stages::OpStat> ops, convolutions;  // with --profile
+  std::vector<stages::OpStat> ops, convolutions, others;  // with --profile
 };
 
 // The passes before the timed ones: the warm-up counts the arithmetic (when streaming, a second
@@ -108,6 +114,7 @@ ProfiledPasses profile_passes(Run& run_once, bool stream, bool profile) {
     stages::OpProfiler profiler(/*count_flop=*/true);
     run_once();
     passes.convolutions = profiler.convolution_stats();
+    passes.others = profiler.other_stats();
   }
   return passes;
 }
@@ -162,7 +169,7 @@ void run_bench_model(const BenchModelOptions& o) {
                         {"network_gflops", passes.gflop / median_s},
                         {"reference_conv_gflops", reference},
                         {"conv_throughput_fraction", passes.gflop / median_s / reference}};
-  print_report(out, passes.ops, passes.convolutions, o);
+  print_report(out, passes.ops, passes.convolutions, passes.others, o);
 }
 
 void add_bench_model_command(CLI::App& bench) {

@@ -70,6 +70,12 @@ torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::T
   TORCH_CHECK(
       weight.dim() == 5 && weight.size(2) == 4 && weight.size(3) == 4 && weight.size(4) == 4,
       "conv_transpose3d_k4s2p1 needs a 4x4x4 kernel, got ", weight.sizes());
+  if (input.is_cpu() && at::autocast::is_cpu_enabled() &&
+      input.scalar_type() == at::autocast::get_autocast_cpu_dtype()) {
+    // CPU autocast runs conv_transpose3d in float32 (LibTorch 1.13's policy), there on its slow
+    // path (~60 GFLOP/s): the same float32 result through the phases on oneDNN.
+    return conv_transpose3d_k4s2p1(input.to(torch::kFloat32), weight);
+  }
   if (!uses_onednn(input)) return torch::conv_transpose3d(input, weight, {}, 2, 1);
   const int64_t b = input.size(0), d = input.size(2), h = input.size(3), w = input.size(4);
   const torch::Tensor padded = F::pad(input, F::PadFuncOptions({1, 1, 1, 1, 1, 1}));

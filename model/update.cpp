@@ -38,6 +38,15 @@ torch::Tensor one_output_conv3x3(nn::Conv2dImpl& conv, const torch::Tensor& x) {
   return out;
 }
 
+// tanh(x) = 2 sigmoid(2x) - 1, in place, for inference: LibTorch 1.13's CPU tanh runs at a
+// fifth of its sigmoid's rate (0.46 against 0.08 ms on a [1,64,64,80] float32 state), and the
+// four passes together take a third of the time. Differs from tanh by float rounding (about
+// 1e-7 in float32; bf16's sigmoid rounding, 2^-9, is of the same order as its tanh's).
+torch::Tensor tanh_by_sigmoid_(torch::Tensor& x) {
+  if (!x.is_cpu()) return x.tanh_();
+  return x.mul_(2).sigmoid_().mul_(2).sub_(1);
+}
+
 // A one-channel tensor is contiguous in both layouts, and torch::cat then falls back to NCHW for
 // the whole result: give it channels-last strides (same memory) when its partner has them.
 torch::Tensor in_layout_of(const torch::Tensor& x, const torch::Tensor& like) {
@@ -89,7 +98,8 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
     rhx = hx;
     rhx.narrow(1, 0, h.size(1)).mul_(r);
   }
-  const torch::Tensor q = convq->forward(rhx).add_(context[2]).tanh_();
+  torch::Tensor q = convq->forward(rhx).add_(context[2]);
+  q = torch::GradMode::is_enabled() ? q.tanh_() : tanh_by_sigmoid_(q);
   // (1 - z) h + z q in the state's type, as one fused lerp (addcmul on a fresh q - h was ~10x
   // slower on the CPU).
   return torch::lerp(h, q.to(h.scalar_type()), z.to(h.scalar_type()));

@@ -1,4 +1,5 @@
 // Building blocks against hand-computed values, options validation and the parameter count.
+#include <ATen/autocast_mode.h>
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -135,6 +136,27 @@ TEST(Conv3d, OneOutputDepthTapsMatchTheConvolution) {
       EXPECT_GT(expected.abs().max().item<double>(), 1.0);
     }
   }
+}
+
+TEST(ConvTranspose3d, PhasesMatchLibTorchAlsoUnderBf16Autocast) {
+  torch::manual_seed(7);
+  const torch::Tensor weight = torch::randn({6, 4, 4, 4, 4});
+  const torch::Tensor input = torch::randn({1, 6, 3, 5, 4});
+  const torch::Tensor expected = torch::conv_transpose3d(input, weight, {}, 2, 1);
+  EXPECT_LT((conv_transpose3d_k4s2p1(input, weight) - expected).abs().max().item<double>(), 1e-4);
+  // Under CPU bf16 autocast a bf16 input takes LibTorch's float32 policy, through the phases.
+  const bool was_enabled = at::autocast::is_cpu_enabled();
+  const at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(torch::kBFloat16);
+  const torch::Tensor bf16 = input.to(torch::kBFloat16);
+  const torch::Tensor libtorch = torch::conv_transpose3d(bf16, weight, {}, 2, 1);
+  const torch::Tensor got = conv_transpose3d_k4s2p1(bf16, weight);
+  at::autocast::set_cpu_enabled(was_enabled);
+  at::autocast::set_autocast_cpu_dtype(was_type);
+  EXPECT_EQ(libtorch.scalar_type(), torch::kFloat32);
+  EXPECT_EQ(got.scalar_type(), torch::kFloat32);
+  EXPECT_LT((got - libtorch).abs().max().item<double>(), 1e-4);
 }
 
 TEST(Pool2x, CountsZeroPaddingInBorderAverages) {

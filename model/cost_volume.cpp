@@ -49,43 +49,34 @@ MatchingVolumes build_matching_volumes(const torch::Tensor& left, const torch::T
   const int64_t b = left.size(0), c = left.size(1), h = left.size(2), w = left.size(3);
   TORCH_CHECK(c % groups == 0, "feature channels ", c, " are not divisible by ", groups, " groups");
   const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
-  const int64_t per_group = c / groups;
-  // [B,C,H,W] -> [G, B*H, W, C/G] and, with x reversed, [G, B*H, C/G, W]
+  const int64_t per_group = c / groups, rows = b * groups * h;
+  // [B,C,H,W] -> [B*G*H, W, C/G] and, with x reversed, [B*G*H, C/G, W]
   const torch::Tensor l = at_least_float32(left)
                               .view({b, groups, per_group, h, w})
-                              .permute({1, 0, 3, 4, 2})
+                              .permute({0, 1, 3, 4, 2})
                               .contiguous()
-                              .view({groups, b * h, w, per_group});
+                              .view({rows, w, per_group});
   const torch::Tensor r = at_least_float32(right)
                               .flip({3})
                               .view({b, groups, per_group, h, w})
-                              .permute({1, 0, 3, 2, 4})
+                              .permute({0, 1, 3, 2, 4})
                               .contiguous()
-                              .view({groups, b * h, per_group, w});
-  const int64_t reach = std::min(bins, w);
-  const auto index = torch::TensorOptions().dtype(torch::kLong).device(left.device());
-  // [reach, 1, W]: 1 / (C/G) where x >= d, else 0
-  const torch::Tensor scale = (torch::arange(reach, index).view({reach, 1, 1}) <=
-                               torch::arange(w, index).view({1, 1, w}))
-                                  .to(l.scalar_type())
-                                  .div_(per_group);
-  torch::Tensor gwc = torch::empty({b, groups, bins, h, w}, left.options());
-  gwc.narrow(2, reach, bins - reach).zero_();
-  torch::Tensor reversed_pairs;  // [B*H, W, W], the right image's x reversed
-  // One group at a time: each product is [B*H, W, W], a few MB that the allocator reuses.
-  for (int64_t g = 0; g < groups; ++g) {
-    const torch::Tensor product = torch::bmm(l[g], r[g]);  // [B*H, x, W-1-x2]
-    // band[n, d, x] = product[n, x, W-1-(x-d)], at (W-1) + x (W-1) + d: positive strides
-    // thanks to the reversal; x < d reads past the row, and the scale zeroes it.
-    const torch::Tensor band = product.as_strided({b, h, reach, w}, {h * w * w, w * w, 1, w - 1},
-                                                  product.storage_offset() + w - 1);
-    torch::Tensor out = gwc.select(1, g).narrow(1, 0, reach);  // [B, reach, H, W]
-    torch::mul_out(out, band.transpose(1, 2), scale);
-    reversed_pairs = g == 0 ? product : reversed_pairs.add_(product);
-  }
+                              .view({rows, per_group, w});
+  const torch::Tensor product = torch::bmm(l, r);  // [rows, x, W-1-x2]
   MatchingVolumes volumes;
+  volumes.all_pairs = product.view({b, groups, h, w, w}).sum(1).flip({3});
+  // band[n, d, x] = product[n, x, W-1-(x-d)], at (W-1) + x (W-1) + d: positive strides thanks
+  // to the reversal; x < d reads past the row and is masked to 0.
+  const int64_t reach = std::min(bins, w);
+  const torch::Tensor band = product.as_strided({rows, reach, w}, {w * w, 1, w - 1},
+                                                product.storage_offset() + w - 1);
+  const auto index = torch::TensorOptions().dtype(torch::kLong).device(left.device());
+  const torch::Tensor inside = torch::arange(reach, index).view({reach, 1}) <=
+                               torch::arange(w, index).view({1, w});
+  const torch::Tensor mean = band * (inside.to(product.scalar_type()) / per_group);
+  torch::Tensor gwc = torch::zeros({b, groups, bins, h, w}, left.options());
+  gwc.narrow(2, 0, reach).copy_(mean.view({b, groups, h, reach, w}).transpose(2, 3));
   volumes.gwc = gwc;
-  volumes.all_pairs = reversed_pairs.view({b, h, w, w}).flip({3});
   return volumes;
 }
 

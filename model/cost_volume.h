@@ -20,8 +20,7 @@ torch::Tensor build_gwc_volume(const torch::Tensor& left, const torch::Tensor& r
 // every group's correlation of each left pixel with every right pixel of its row is one
 // [W,C/G] x [C/G,W] matrix product (float32, autocast off). The group-wise volume is its band
 // x - d, in left's type (x < d stays 0); the all-pairs correlation is its sum over the groups.
-// The per-disparity loop of build_gwc_volume took 48 products, means and copies per frame;
-// here one product per group, a few MB each.
+// The per-disparity loop of build_gwc_volume took 48 products, means and copies per frame.
 struct MatchingVolumes {
   torch::Tensor gwc;        // [B,groups,bins,H,W], as build_gwc_volume
   torch::Tensor all_pairs;  // [B,H,W1,W2] float32 (at least), the sum over all C channels

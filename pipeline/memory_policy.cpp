@@ -25,12 +25,9 @@ constexpr std::size_t kHugePage = 2 << 20;
 // evicting blocks it needed again: ~115 fresh mappings per 256x320 frame, each faulting its pages
 // in (the GRU update at 1/4 took 2 ms instead of 0.1 ms). With 64 MiB, 256x320 frames still
 // remapped 1.5 to 12 blocks each (both presets, fp32 and bf16), and a fresh huge-page mapping can
-// stall in compaction: one 3D convolution took 21 ms instead of 4.4. With 128 MiB none did, for
-// 2-5% of a frame, until the cost volume came from per-group products: the official preset in
-// float32 then remapped a 20 MiB and an 8 MiB block per frame again (a full-resolution add took
-// 4 ms instead of 0.4). With 192 MiB no preset or precision remaps at 256x320; the peak
-// resident set at 1024x1280 is in docs/speed.md.
-constexpr std::size_t kTrimSlack = std::size_t{192} << 20;
+// stall in compaction: one 3D convolution took 21 ms instead of 4.4. With 128 MiB none does, for
+// 2-5% of a frame; at 1024x1280 the peak resident set grows by ~65 MB (docs/speed.md).
+constexpr std::size_t kTrimSlack = std::size_t{128} << 20;
 
 // Sizes round up to 64 KiB, or to whole huge pages from 2 MiB on, so tensors of nearly equal
 // size share blocks.

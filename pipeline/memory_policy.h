@@ -11,7 +11,7 @@ namespace tistsl::pipeline {
 // fault in, zeroed, on first touch; the network allocates hundreds of them per frame, which
 // costs more than the convolutions at high resolution (measured on 2 cores: 1024x1280 82 s ->
 // 25 s per frame; 256x320 1.58 s -> 1.3 s). The cache keeps the resident set near the peak of
-// live tensors (1.125x it plus 192 MiB). Other large allocations (oneDNN's scratchpads) stay on
+// live tensors (1.125x it plus 128 MiB). Other large allocations (oneDNN's scratchpads) stay on
 // glibc's heap rather than in fresh mappings. TISTSL_ALLOCATOR=system in the environment keeps
 // LibTorch's allocator and glibc's defaults.
 // Call once at start-up, before any work; not thread-safe. Allocation itself is thread-safe.

@@ -1,11 +1,5 @@
 #include "model/cost_volume.h"
 
-#include <c10/core/impl/LocalDispatchKeySet.h>
-
-#include <algorithm>
-
-#include "model/precision.h"
-
 namespace tistsl::model {
 
 namespace nn = torch::nn;
@@ -42,42 +36,6 @@ torch::Tensor build_gwc_volume(const torch::Tensor& left, const torch::Tensor& r
                       product.view({b, groups, c / groups, h, w - d}).mean(2));
   }
   return volume;
-}
-
-MatchingVolumes build_matching_volumes(const torch::Tensor& left, const torch::Tensor& right,
-                                       int64_t bins, int64_t groups) {
-  const int64_t b = left.size(0), c = left.size(1), h = left.size(2), w = left.size(3);
-  TORCH_CHECK(c % groups == 0, "feature channels ", c, " are not divisible by ", groups, " groups");
-  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
-  const int64_t per_group = c / groups, rows = b * groups * h;
-  // [B,C,H,W] -> [B*G*H, W, C/G] and, with x reversed, [B*G*H, C/G, W]
-  const torch::Tensor l = at_least_float32(left)
-                              .view({b, groups, per_group, h, w})
-                              .permute({0, 1, 3, 4, 2})
-                              .contiguous()
-                              .view({rows, w, per_group});
-  const torch::Tensor r = at_least_float32(right)
-                              .flip({3})
-                              .view({b, groups, per_group, h, w})
-                              .permute({0, 1, 3, 2, 4})
-                              .contiguous()
-                              .view({rows, per_group, w});
-  const torch::Tensor product = torch::bmm(l, r);  // [rows, x, W-1-x2]
-  MatchingVolumes volumes;
-  volumes.all_pairs = product.view({b, groups, h, w, w}).sum(1).flip({3});
-  // band[n, d, x] = product[n, x, W-1-(x-d)], at (W-1) + x (W-1) + d: positive strides thanks
-  // to the reversal; x < d reads past the row and is masked to 0.
-  const int64_t reach = std::min(bins, w);
-  const torch::Tensor band = product.as_strided({rows, reach, w}, {w * w, 1, w - 1},
-                                                product.storage_offset() + w - 1);
-  const auto index = torch::TensorOptions().dtype(torch::kLong).device(left.device());
-  const torch::Tensor inside = torch::arange(reach, index).view({reach, 1}) <=
-                               torch::arange(w, index).view({1, w});
-  const torch::Tensor mean = band * (inside.to(product.scalar_type()) / per_group);
-  torch::Tensor gwc = torch::zeros({b, groups, bins, h, w}, left.options());
-  gwc.narrow(2, 0, reach).copy_(mean.view({b, groups, h, reach, w}).transpose(2, 3));
-  volumes.gwc = gwc;
-  return volumes;
 }
 
 torch::Tensor disparity_regression(const torch::Tensor& probability) {

@@ -16,18 +16,6 @@ namespace tistsl::model {
 torch::Tensor build_gwc_volume(const torch::Tensor& left, const torch::Tensor& right, int64_t bins,
                                int64_t groups);
 
-// build_gwc_volume and the geometry's all-pairs correlation from one product, for inference:
-// every group's correlation of each left pixel with every right pixel of its row is one
-// [W,C/G] x [C/G,W] matrix product (float32, autocast off). The group-wise volume is its band
-// x - d, in left's type (x < d stays 0); the all-pairs correlation is its sum over the groups.
-// The per-disparity loop of build_gwc_volume took 48 products, means and copies per frame.
-struct MatchingVolumes {
-  torch::Tensor gwc;        // [B,groups,bins,H,W], as build_gwc_volume
-  torch::Tensor all_pairs;  // [B,H,W1,W2] float32 (at least), the sum over all C channels
-};
-MatchingVolumes build_matching_volumes(const torch::Tensor& left, const torch::Tensor& right,
-                                       int64_t bins, int64_t groups);
-
 // Expected disparity of a distribution over bins 0..D-1: [B,D,H,W] -> [B,1,H,W], in bins.
 torch::Tensor disparity_regression(const torch::Tensor& probability);
 

@@ -32,37 +32,23 @@ torch::Tensor pool_pairs(const torch::Tensor& x) {
   return torch::add(pairs.select(4, 0), pairs.select(4, 1)).mul_(0.5);
 }
 
-namespace {
-
-// All-pairs correlation, a plain dot product over channels (no 1/sqrt(C), unlike RAFT), in
-// float32 under any autocast: [B,C,H,W1] x [B,C,H,W2] -> [B,H,W1,W2]
-torch::Tensor all_pairs_correlation(const torch::Tensor& left, const torch::Tensor& right) {
-  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
-  return torch::einsum("aijk,aijh->ajkh", {left, right});
-}
-
-}  // namespace
-
 CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& match_left,
                                                      const torch::Tensor& match_right,
                                                      const torch::Tensor& gev, int64_t radius,
                                                      int64_t levels)
-    : CombinedGeoEncodingVolume(all_pairs_correlation(match_left, match_right), gev, radius,
-                                levels) {}
-
-CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& all_pairs,
-                                                     const torch::Tensor& gev, int64_t radius,
-                                                     int64_t levels)
     : radius_(radius),
-      batch_(all_pairs.size(0)),
-      height_(all_pairs.size(1)),
-      width_(all_pairs.size(2)) {
+      batch_(match_left.size(0)),
+      height_(match_left.size(2)),
+      width_(match_left.size(3)) {
   // The volume and its lookups stay fp32 under any autocast, as in the official code: the
   // correlation sums 96 products and bf16 would round them to 3 significant digits.
   const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
   const int64_t b = batch_, h = height_, w = width_;
-  // [B,H,W1,W2] -> [B*H*W1,1,1,W2]
-  torch::Tensor corr = all_pairs.reshape({b * h * w, 1, 1, all_pairs.size(3)}).contiguous();
+  // All-pairs correlation, a plain dot product over channels (no 1/sqrt(C), unlike RAFT):
+  // [B,C,H,W1] x [B,C,H,W2] -> [B,H,W1,W2] -> [B*H*W1,1,1,W2]
+  torch::Tensor corr = torch::einsum("aijk,aijh->ajkh", {match_left, match_right})
+                           .reshape({b * h * w, 1, 1, match_right.size(3)})
+                           .contiguous();
   // [B,8,D,H,W] -> [B,H,W,8,D] -> [B*H*W,8,1,D]
   // contiguous: the reshape may stay a strided view, which every lookup would then gather from.
   torch::Tensor volume =
@@ -75,7 +61,7 @@ CombinedGeoEncodingVolume::CombinedGeoEncodingVolume(const torch::Tensor& all_pa
     gev_pyramid_.push_back(volume);
     corr_pyramid_.push_back(corr);
   }
-  coords_ = torch::arange(w, all_pairs.options())
+  coords_ = torch::arange(w, match_left.options().dtype(at_least_float32(match_left.scalar_type())))
                 .view({1, 1, w, 1})
                 .expand({b, h, w, 1})
                 .reshape({b * h * w, 1, 1, 1});

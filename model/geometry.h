@@ -18,10 +18,6 @@ class CombinedGeoEncodingVolume {
   // match_left/right [B,C,H,W] (1/4), gev [B,8,D,H,W].
   CombinedGeoEncodingVolume(const torch::Tensor& match_left, const torch::Tensor& match_right,
                             const torch::Tensor& gev, int64_t radius, int64_t levels);
-  // The same from the all-pairs correlation [B,H,W1,W2] (float32) already computed, e.g. by
-  // build_matching_volumes.
-  CombinedGeoEncodingVolume(const torch::Tensor& all_pairs, const torch::Tensor& gev,
-                            int64_t radius, int64_t levels);
 
   // disp [B,1,H,W] in 1/4 pixels -> [B, levels*(2r+1)*(8+1), H, W], channel layout per level:
   // GEV taps (group-major, 8*(2r+1)), then correlation taps (2r+1). The result has

@@ -112,15 +112,8 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   const PairFeatures pair = pair_features(image1, image2);
   encoding.stem_2x = pair.stem_2x;
   const std::vector<torch::Tensor>& features_left = pair.features_left;
-  // Inference: the group-wise volume and the geometry's correlation from one product.
-  const bool inference = !torch::GradMode::is_enabled();
-  const MatchingVolumes matching =
-      inference ? build_matching_volumes(pair.match_left, pair.match_right,
-                                         options_.disparity_bins(), /*groups=*/8)
-                : MatchingVolumes{build_gwc_volume(pair.match_left, pair.match_right,
-                                                   options_.disparity_bins(), /*groups=*/8),
-                                  torch::Tensor()};
-  torch::Tensor volume = matching.gwc;
+  torch::Tensor volume =
+      build_gwc_volume(pair.match_left, pair.match_right, options_.disparity_bins(), /*groups=*/8);
   volume = corr_feature_att->forward(corr_stem->forward(volume), features_left[0]);
   const torch::Tensor gev = cost_agg->forward(volume, features_left);
   // [B,1,D,H,W] -> [B,D,H,W], softmax over disparity
@@ -134,13 +127,9 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
     encoding.spx_pred = torch::softmax(spx->forward(xspx), 1);
   }
   encode_context(image1, encoding, trace);
-  encoding.geo =
-      inference ? std::make_shared<const CombinedGeoEncodingVolume>(
-                      matching.all_pairs, at_least_float32(gev), options_.corr_radius,
-                      options_.corr_levels)
-                : std::make_shared<const CombinedGeoEncodingVolume>(
-                      at_least_float32(pair.match_left), at_least_float32(pair.match_right),
-                      at_least_float32(gev), options_.corr_radius, options_.corr_levels);
+  encoding.geo = std::make_shared<const CombinedGeoEncodingVolume>(
+      at_least_float32(pair.match_left), at_least_float32(pair.match_right), at_least_float32(gev),
+      options_.corr_radius, options_.corr_levels);
   if (trace != nullptr) {
     trace->features_left = features_left;
     trace->match_left = pair.match_left;

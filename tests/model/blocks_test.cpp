@@ -29,30 +29,6 @@ TEST(GwcVolume, MeansProductsWithinGroupsAndZeroesBeyondTheLeftEdge) {
   EXPECT_TRUE(torch::allclose(volume[0][0][1][0], torch::tensor({0.f, 5.f, 8.5f})));
 }
 
-TEST(MatchingVolumes, OneProductGivesTheGroupVolumeAndTheAllPairsCorrelation) {
-  torch::manual_seed(2);
-  for (const auto type : {torch::kFloat32, torch::kDouble}) {
-    for (const int64_t bins : {6, 12}) {  // fewer bins than the width, and more
-      const auto options = torch::TensorOptions().dtype(type);
-      for (const auto format :
-           {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
-        const torch::Tensor left = torch::randn({2, 16, 3, 9}, options).contiguous(format);
-        const torch::Tensor right = torch::randn({2, 16, 3, 9}, options).contiguous(format);
-        const MatchingVolumes got = build_matching_volumes(left, right, bins, 4);
-        const torch::Tensor gwc = build_gwc_volume(left, right, bins, 4);
-        ASSERT_EQ(got.gwc.sizes(), gwc.sizes());
-        EXPECT_EQ(got.gwc.scalar_type(), type);
-        const double tolerance = type == torch::kDouble ? 1e-12 : 1e-5;
-        EXPECT_LT((got.gwc - gwc).abs().max().item<double>(), tolerance);
-        const torch::Tensor all_pairs = torch::einsum("aijk,aijh->ajkh", {left, right});
-        ASSERT_EQ(got.all_pairs.sizes(), all_pairs.sizes());
-        EXPECT_LT((got.all_pairs - all_pairs).abs().max().item<double>(), 10 * tolerance);
-        EXPECT_GT(gwc.abs().max().item<double>(), 0.1);
-      }
-    }
-  }
-}
-
 TEST(DisparityRegression, ReturnsTheExpectedBin) {
   torch::Tensor probability = torch::zeros({1, 4, 1, 2});
   probability[0][3][0][0] = 1;

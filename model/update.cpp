@@ -87,8 +87,9 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   const torch::Tensor hx = torch::cat(parts, 1);
   const torch::Tensor z = convz->forward(hx).add_(context[0]).sigmoid_();
   const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
+  const bool training = torch::GradMode::is_enabled();
   torch::Tensor rhx;
-  if (torch::GradMode::is_enabled()) {
+  if (training) {
     parts[0] = (r * h).to(type);
     rhx = torch::cat(parts, 1);
   } else {
@@ -99,7 +100,7 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
     rhx.narrow(1, 0, h.size(1)).mul_(r);
   }
   torch::Tensor q = convq->forward(rhx).add_(context[2]);
-  q = torch::GradMode::is_enabled() ? q.tanh_() : tanh_by_sigmoid_(q);
+  q = training ? q.tanh_() : tanh_by_sigmoid_(q);
   // (1 - z) h + z q in the state's type, as one fused lerp (addcmul on a fresh q - h was ~10x
   // slower on the CPU).
   return torch::lerp(h, q.to(h.scalar_type()), z.to(h.scalar_type()));

@@ -109,6 +109,7 @@ tistsl_add_test_binary(tistsl_model_tests tistsl_model
 tistsl_add_test_binary(tistsl_stages_tests tistsl_stages
   stages/network/precision_test.cpp
   stages/network/image_tensor_test.cpp
+  stages/network/op_profiler_test.cpp
   stages/matchers/network_matcher_test.cpp
   stages/training/training_losses_test.cpp
   stages/training/trainer_test.cpp

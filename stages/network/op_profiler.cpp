@@ -21,6 +21,7 @@ struct OpProfiler::State {
   std::map<std::string, OpStat> convolutions;  // by shape
   std::map<std::string, OpStat> others;        // every other operator, by name and input shapes
   double flop = 0;
+  bool other_shapes = false;  // whether `others` is kept (building its keys costs per operator)
 };
 
 namespace {
@@ -106,8 +107,9 @@ std::unique_ptr<at::ObserverContext> on_start(const at::RecordFunction& fn) {
   if (is_convolution(fn.name())) ++convolution_depth;
   if (is_phased_transpose(fn.name())) ++phased_transpose_depth;
   auto started = std::make_unique<Started>();
-  // With inputs recorded (count_flop), the operators outside convolutions by shape.
-  if (convolution_depth == 0 && fn.needsInputs() && !is_convolution_call(fn.name())) {
+  const OpProfiler::State* state = active.load();
+  if (state != nullptr && state->other_shapes && convolution_depth == 0 &&
+      !is_convolution_call(fn.name())) {
     started->shaped = shaped_key(fn);
   }
   return started;
@@ -161,8 +163,9 @@ std::vector<OpStat> by_decreasing_time(const std::map<std::string, OpStat>& stat
 
 }  // namespace
 
-OpProfiler::OpProfiler(bool count_flop) {
+OpProfiler::OpProfiler(bool count_flop, bool other_shapes) {
   auto* state = new State;
+  state->other_shapes = count_flop && other_shapes;
   State* expected = nullptr;
   if (!active.compare_exchange_strong(expected, state)) {
     delete state;

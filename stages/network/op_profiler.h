@@ -22,7 +22,8 @@ struct OpStat {
 // construction and destruction are not thread-safe, recording is.
 class OpProfiler {
  public:
-  explicit OpProfiler(bool count_flop);
+  // other_shapes (with count_flop): also keep other_stats.
+  explicit OpProfiler(bool count_flop, bool other_shapes = false);
   ~OpProfiler();
   OpProfiler(const OpProfiler&) = delete;
   OpProfiler& operator=(const OpProfiler&) = delete;
@@ -33,9 +34,9 @@ class OpProfiler {
   // sizes>", with its time and arithmetic, sorted by decreasing time. Where the time of a
   // network goes, and at what rate each layer shape runs.
   std::vector<OpStat> convolution_stats() const;
-  // With count_flop: every other operator outside convolutions, one entry per name and input
-  // sizes ("aten::cat [1, 64, 64, 80] [1, 128, 64, 80]"), sorted by decreasing time: which layer
-  // a copy, a concatenation or a conversion comes from.
+  // With count_flop and other_shapes: every other operator outside convolutions, one entry per
+  // name and input sizes ("aten::cat [1, 64, 64, 80] [1, 128, 64, 80]"), sorted by decreasing
+  // time: which layer a copy, a concatenation or a conversion comes from.
   std::vector<OpStat> other_stats() const;
   // Floating-point operations recorded so far (convolutions and matrix products).
   double flop() const;

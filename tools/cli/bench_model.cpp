@@ -78,7 +78,7 @@ void print_report(const nlohmann::json& out, const std::vector<stages::OpStat>& 
                 << std::setw(6) << c.calls << rate.str() << "\n";
     }
     std::cout << "slowest other operators by input shapes (inclusive seconds, calls):\n";
-    for (size_t i = 0; i < std::min<size_t>(others.size(), 400); ++i) {
+    for (size_t i = 0; i < std::min<size_t>(others.size(), 60); ++i) {
       std::cout << "  " << std::left << std::setw(72) << others[i].name << std::setw(12)
                 << others[i].seconds << others[i].calls << "\n";
     }
@@ -111,7 +111,7 @@ ProfiledPasses profile_passes(Run& run_once, bool stream, bool profile) {
       run_once();
       passes.ops = profiler.stats();
     }
-    stages::OpProfiler profiler(/*count_flop=*/true);
+    stages::OpProfiler profiler(/*count_flop=*/true, /*other_shapes=*/true);
     run_once();
     passes.convolutions = profiler.convolution_stats();
     passes.others = profiler.other_stats();

@@ -1,5 +1,6 @@
 #include "model/blocks.h"
 
+#include "model/conv2d.h"
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
 
@@ -23,13 +24,19 @@ torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
       !bn.options.track_running_stats() || !bn.options.affine()) {
     return bn.forward(conv.forward(x));
   }
-  const torch::Tensor scale = bn.weight * torch::rsqrt(bn.running_var + bn.options.eps());
-  torch::Tensor shift = bn.bias - bn.running_mean * scale;
-  if (conv.bias.defined()) shift = shift + conv.bias * scale;
-  const torch::Tensor weight =
-      (conv.weight * scale.view({-1, 1, 1, 1})).contiguous(conv.weight.suggest_memory_format());
-  return torch::conv2d(x, weight, shift, conv.options.stride(), *padding, conv.options.dilation(),
-                       conv.options.groups());
+  const ConvWeights folded = derived_weights(
+      "batch norm folded", {conv.weight, conv.bias, bn.weight, bn.bias, bn.running_mean,
+                            bn.running_var},
+      [&] {
+        const torch::Tensor scale = bn.weight * torch::rsqrt(bn.running_var + bn.options.eps());
+        torch::Tensor shift = bn.bias - bn.running_mean * scale;
+        if (conv.bias.defined()) shift = shift + conv.bias * scale;
+        return ConvWeights{(conv.weight * scale.view({-1, 1, 1, 1}))
+                               .contiguous(conv.weight.suggest_memory_format()),
+                           shift};
+      });
+  return conv2d(x, folded.weight, folded.bias, conv.options.stride(), *padding,
+                conv.options.dilation(), conv.options.groups());
 }
 
 BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : relu_(relu) {
@@ -53,7 +60,7 @@ torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
   if (conv && bn) {
     y = conv_batch_norm(*conv, *bn, x);
   } else {
-    y = conv ? conv->forward(x) : transposed_forward(*conv_t, x);
+    y = conv ? conv2d(*conv, x) : transposed_forward(*conv_t, x);
     y = bn ? bn->forward(y) : instance_norm(y);
   }
   return relu_ ? basic_leaky_relu_(y) : y;

@@ -1,5 +1,6 @@
 #include "model/tis_stereo.h"
 
+#include "model/conv2d.h"
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
 #include "model/precision.h"
@@ -150,7 +151,7 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
     // and cost 1.5-3% of a bf16 frame in conversions (docs/speed.md, third round).
     encoding.net.push_back(torch::tanh(raw.hidden[i]));
     const torch::Tensor zqr =
-        context_zqr_convs[i]->as<nn::Conv2d>()->forward(torch::relu(raw.context[i]));
+        conv2d(*context_zqr_convs[i]->as<nn::Conv2d>(), torch::relu(raw.context[i]));
     // [B,3C,H,W] -> cz [0:C], cr [C:2C], cq [2C:3C]
     const std::vector<torch::Tensor> parts = zqr.chunk(3, 1);
     encoding.context.push_back({parts[0], parts[1], parts[2]});

@@ -1,5 +1,6 @@
 #include "model/update.h"
 
+#include "model/conv2d.h"
 #include "model/precision.h"
 
 namespace tistsl::model {
@@ -85,8 +86,8 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   std::vector<torch::Tensor> parts{h.to(type)};
   for (const torch::Tensor& input : inputs) parts.push_back(input.to(type));
   const torch::Tensor hx = torch::cat(parts, 1);
-  const torch::Tensor z = convz->forward(hx).add_(context[0]).sigmoid_();
-  const torch::Tensor r = convr->forward(hx).add_(context[1]).sigmoid_();
+  const torch::Tensor z = conv2d(*convz, hx).add_(context[0]).sigmoid_();
+  const torch::Tensor r = conv2d(*convr, hx).add_(context[1]).sigmoid_();
   const bool training = torch::GradMode::is_enabled();
   torch::Tensor rhx;
   if (training) {
@@ -99,7 +100,7 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
     rhx = hx;
     rhx.narrow(1, 0, h.size(1)).mul_(r);
   }
-  torch::Tensor q = convq->forward(rhx).add_(context[2]);
+  torch::Tensor q = conv2d(*convq, rhx).add_(context[2]);
   q = training ? q.tanh_() : tanh_by_sigmoid_(q);
   // (1 - z) h + z q in the state's type, as one fused lerp (addcmul on a fresh q - h was ~10x
   // slower on the CPU).
@@ -115,10 +116,10 @@ MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
 }
 
 torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& geo) {
-  const torch::Tensor cor = convc2->forward(convc1->forward(geo).relu_()).relu_();
+  const torch::Tensor cor = conv2d(*convc2, convc1->forward(geo).relu_()).relu_();
   // One-channel input and weight leave the layout open; this one follows the geometry's.
   const torch::Tensor disp_in = in_layout_of(disp, cor);
-  const torch::Tensor dis = convd2->forward(convd1->forward(disp_in).relu_()).relu_();
+  const torch::Tensor dis = conv2d(*convd2, convd1->forward(disp_in).relu_()).relu_();
   if (!torch::GradMode::is_enabled()) return motion_with_disparity(cor, dis, disp_in);
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
   // The motion features only enter the GRU's convolutions, so the raw disparity may take their
@@ -132,12 +133,15 @@ torch::Tensor MotionEncoderImpl::motion_with_disparity(const torch::Tensor& cor,
   // Inference: the 127-output convolution padded to 128 outputs (a zero filter and bias) runs at
   // the vector units' full rate, ~10% faster, and its spare channel takes the disparity in place
   // of the concatenation below. relu(0) = 0 is overwritten, so the result is the same.
-  const torch::Tensor weight = torch::constant_pad_nd(conv->weight, {0, 0, 0, 0, 0, 0, 0, 1});
-  const torch::Tensor bias = torch::constant_pad_nd(conv->bias, {0, 1});
-  torch::Tensor out = torch::conv2d(torch::cat({cor, dis}, 1),
-                                    weight.contiguous(conv->weight.suggest_memory_format()), bias,
-                                    1, 1)
-                          .relu_();
+  const ConvWeights padded =
+      derived_weights("one output more", {conv->weight, conv->bias}, [&] {
+        const torch::Tensor weight = torch::constant_pad_nd(conv->weight, {0, 0, 0, 0, 0, 0, 0, 1});
+        return ConvWeights{weight.contiguous(conv->weight.suggest_memory_format()),
+                           torch::constant_pad_nd(conv->bias, {0, 1})};
+      });
+  torch::Tensor out =
+      conv2d(torch::cat({cor, dis}, 1), padded.weight, padded.bias, {1, 1}, {1, 1}, {1, 1}, 1)
+          .relu_();
   out.narrow(1, out.size(1) - 1, 1).copy_(disp);
   return out;
 }
@@ -148,7 +152,7 @@ DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) {
-  const torch::Tensor hidden = conv1->forward(x).relu_();
+  const torch::Tensor hidden = conv2d(*conv1, x).relu_();
   if (torch::GradMode::is_enabled()) return conv2->forward(hidden);
   return one_output_conv3x3(*conv2, hidden);
 }

@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake ninja-build pkg-config
   libtorch-dev            # LibTorch 1.13, CPU, with oneDNN and the Gloo backend
+  libdnnl-dev             # oneDNN's headers: its Winograd convolutions (model/conv2d.h)
   libopenblas0-openmp     # without it LibTorch falls back to the reference BLAS (~28x slower)
   libgloo-dev             # headers the c10d Gloo backend needs
   libopencv-dev libtbb-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev

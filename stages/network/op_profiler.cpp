@@ -11,6 +11,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "model/conv2d.h"
 #include "model/conv_transpose2d.h"
 
 namespace tistsl::stages {
@@ -69,7 +70,8 @@ double bmm_flop(const at::RecordFunction& fn) {
 
 std::string convolution_key(const at::RecordFunction& fn) {
   const auto inputs = fn.inputs();
-  return c10::str("conv ", inputs[0].toTensor().sizes(), " * ", inputs[1].toTensor().sizes());
+  const char* kind = fn.name() == std::string(model::kWinogradScope) ? "wino " : "conv ";
+  return c10::str(kind, inputs[0].toTensor().sizes(), " * ", inputs[1].toTensor().sizes());
 }
 
 // "aten::cat [1, 64, 64, 80] [1, 128, 64, 80]": the name and the sizes of the tensor inputs
@@ -89,8 +91,11 @@ std::string shaped_key(const at::RecordFunction& fn) {
   return key;
 }
 
+// aten's convolutions and the Winograd one (model/conv2d.h), which records itself with
+// aten::mkldnn_convolution's inputs and counts the arithmetic of the direct convolution it replaces.
 bool is_convolution(const std::string& name) {
-  return name == "aten::convolution" || name == "aten::mkldnn_convolution";
+  return name == "aten::convolution" || name == "aten::mkldnn_convolution" ||
+         name == model::kWinogradScope;
 }
 
 // The convolution entry points, which the convolution shapes already list.

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "model/conv2d.h"
+
 namespace tistsl::stages {
 namespace {
 
@@ -32,6 +34,21 @@ TEST(OpProfiler, ListsOtherOperatorsByInputShapesWhenAsked) {
   OpProfiler profiler(/*count_flop=*/true);
   torch::cat({a, b}, 1);
   EXPECT_TRUE(profiler.other_stats().empty());
+}
+
+// The Winograd convolution counts as the direct convolution it replaces: its arithmetic and its
+// shape, marked "wino".
+TEST(OpProfiler, CountsTheWinogradConvolutionAsTheDirectOne) {
+  const torch::NoGradGuard no_grad;
+  const torch::Tensor x = torch::randn({1, 64, 48, 64}), weight = torch::randn({32, 64, 3, 3});
+  const std::vector<int64_t> ones{1, 1};
+  if (!model::winograd_applies(x, weight, ones, ones, ones, 1)) {
+    GTEST_SKIP() << "oneDNN has no Winograd kernel on this CPU (or the build lacks oneDNN)";
+  }
+  OpProfiler profiler(/*count_flop=*/true);
+  model::conv2d(x, weight, {}, ones, ones, ones, 1);
+  EXPECT_DOUBLE_EQ(profiler.flop(), 2.0 * 48 * 64 * 32 * 64 * 9);
+  EXPECT_TRUE(lists(profiler.convolution_stats(), "wino [1, 64, 48, 64] * [32, 64, 3, 3]"));
 }
 
 }  // namespace

@@ -1,0 +1,53 @@
+// 2D convolutions at inference. The 3x3, stride-1 convolutions carry most of IGEV's arithmetic
+// (the GRUs, the motion encoder, the heads, the feature decoder). In float32 on the CPU they run
+// on oneDNN's Winograd F(4x4,3x3) kernels, 1.4-2.5x faster than LibTorch's direct oneDNN
+// convolution on this project's machine (docs/speed.md, "Fifth round"), at float32 accuracy
+// (relative differences ~2e-6). Everywhere else (gradients, autocast, CUDA, other shapes, a
+// build without the oneDNN headers) they are LibTorch's own convolution, so training is unchanged.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <functional>
+#include <vector>
+
+namespace tistsl::model {
+
+// The name under which the Winograd convolution records itself (ATen's RecordFunction), with
+// aten::mkldnn_convolution's inputs (input, weight, bias, padding, stride, dilation, groups), so
+// that the profiler counts its direct-convolution arithmetic (stages/network/op_profiler.cpp).
+inline constexpr char kWinogradScope[] = "tistsl::winograd_conv2d";
+
+// layer.forward(x), on the Winograd kernels where they apply. The layer's weight is transformed
+// once and kept until the weight changes (its version counter) or is freed.
+torch::Tensor conv2d(torch::nn::Conv2dImpl& layer, const torch::Tensor& x);
+
+// torch::conv2d(x, weight, bias, stride, padding, dilation, groups) with zero padding, on the
+// Winograd kernels where they apply, the weight transformed once as above: a weight made anew
+// per call is transformed on every call (derived_weights below keeps it).
+torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,
+                     torch::IntArrayRef stride, torch::IntArrayRef padding,
+                     torch::IntArrayRef dilation, int64_t groups);
+
+// A convolution's weight and bias (undefined: none).
+struct ConvWeights {
+  torch::Tensor weight;
+  torch::Tensor bias;
+};
+
+// Weights derived from a layer's tensors at inference (batch norm folded in, an output padded):
+// derive() runs without gradients on the first call and again only when one of `sources` has
+// been freed or changed (its version counter or storage), so conv2d then finds the derived
+// weight already transformed. `purpose` tells apart derivations from the same first source.
+ConvWeights derived_weights(const char* purpose, const std::vector<torch::Tensor>& sources,
+                            const std::function<ConvWeights()>& derive);
+
+// Whether conv2d takes the Winograd kernels for this input and [O,I,kh,kw] weight (stride 1,
+// padding 1, dilation 1, groups 1): a float32 CPU input with grad mode and autocast off, a 3x3
+// kernel, enough arithmetic to pay for the layout changes, and a Winograd kernel in oneDNN for
+// this CPU. False in a build without oneDNN's headers.
+bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
+                      torch::IntArrayRef stride, torch::IntArrayRef padding,
+                      torch::IntArrayRef dilation, int64_t groups);
+
+}  // namespace tistsl::model

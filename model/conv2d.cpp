@@ -3,6 +3,7 @@
 #include <ATen/autocast_mode.h>
 #include <ATen/record_function.h>
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -24,9 +25,11 @@ namespace {
 // channels at 16x20: 0.93x of the direct convolution; 384 -> 128 at 64x80: 2.5x).
 constexpr double kMinFlop = 1e8;
 // The most memory one Winograd convolution may add on top of the direct one: its scratchpad and
-// the blocked copies of its input and output. At 256x320 the largest layer takes 51 MB; at
-// 1024x1280 the 1/4-resolution GRU would take 520 MB, and the direct convolution runs instead.
-constexpr size_t kMaxExtraBytes = size_t{64} << 20;
+// the blocked copies of its input and output. Larger images run in bands of rows (bands_for);
+// the 1/4-resolution GRU needs 47 MB at 256x320 and 520 MB at 1024x1280. With 16 MiB many
+// layers fit in no band (the scratchpad does not shrink with the band) and a 1024x1280 frame
+// took 15.8 s instead of 9.6; 32 MiB adds ~32 MB to the peak.
+constexpr size_t kMaxExtraBytes = size_t{32} << 20;
 
 bool is_3x3_same(const torch::Tensor& weight, torch::IntArrayRef stride,
                  torch::IntArrayRef padding, torch::IntArrayRef dilation, int64_t groups) {
@@ -96,50 +99,64 @@ dnnl::engine& cpu_engine() {
   return engine;
 }
 
-// One convolution problem: batch, input and output channels, height, width, bias or not.
-using Problem = std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, bool>;
+// One convolution problem: batch, input and output channels, input rows, width, bias or not, and
+// the zero rows padded above and below (1 and 1 for a whole image, 0 at a band's inner edge).
+using Problem = std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, bool, int64_t, int64_t>;
 
 struct Kernel {
   bool available = false;  // false: oneDNN has no Winograd kernel for it on this CPU
+  size_t extra_bytes = 0;  // scratchpad + blocked input + blocked output
   dnnl::convolution_forward::primitive_desc pd;
   dnnl::convolution_forward primitive;
 };
 
-Problem problem_of(const torch::Tensor& x, const torch::Tensor& weight, bool bias) {
-  return {x.size(0), x.size(1), weight.size(0), x.size(2), x.size(3), bias};
+Problem whole_image(const torch::Tensor& x, const torch::Tensor& weight, bool bias) {
+  return {x.size(0), x.size(1), weight.size(0), x.size(2), x.size(3), bias, 1, 1};
 }
 
 // The Winograd primitive of a problem, created once (also when there is none, so that a CPU
-// without the kernels asks oneDNN once per shape).
-const Kernel& kernel_for(const Problem& problem) {
+// without the kernels asks oneDNN once per shape). `weight_layout`, where given and accepted,
+// replaces the kernel's own choice: the bands of an image then share one transformed weight
+// (their own choices differ for some layers, which kept two copies of the weight).
+const Kernel& kernel_for(const Problem& problem, const memory::desc* weight_layout = nullptr) {
   static std::mutex mutex;
   static std::map<Problem, std::unique_ptr<Kernel>> kernels;
   const std::lock_guard<std::mutex> lock(mutex);
   std::unique_ptr<Kernel>& slot = kernels[problem];
   if (slot) return *slot;
   slot = std::make_unique<Kernel>();
-  const auto [n, c, k, h, w, bias] = problem;
+  const auto [n, c, k, h, w, bias, above, below] = problem;
+  const int64_t out_h = h + above + below - 2;
   const memory::desc src({n, c, h, w}, memory::data_type::f32, memory::format_tag::any);
   const memory::desc weights({k, c, 3, 3}, memory::data_type::f32, memory::format_tag::any);
   const memory::desc bias_desc({k}, memory::data_type::f32, memory::format_tag::x);
-  const memory::desc dst({n, k, h, w}, memory::data_type::f32, memory::format_tag::any);
-  const memory::dims ones{1, 1};
-  try {
+  const memory::desc dst({n, k, out_h, w}, memory::data_type::f32, memory::format_tag::any);
+  const memory::dims ones{1, 1}, pad_begin{above, 1}, pad_end{below, 1};
+  const auto primitive_desc = [&](const memory::desc& weights) {
     const auto desc =
         bias ? dnnl::convolution_forward::desc(dnnl::prop_kind::forward_inference,
                                                dnnl::algorithm::convolution_winograd, src, weights,
-                                               bias_desc, dst, ones, ones, ones)
+                                               bias_desc, dst, ones, pad_begin, pad_end)
              : dnnl::convolution_forward::desc(dnnl::prop_kind::forward_inference,
                                                dnnl::algorithm::convolution_winograd, src, weights,
-                                               dst, ones, ones, ones);
+                                               dst, ones, pad_begin, pad_end);
     // The scratchpad (the transformed tiles, tens of MB) is ours to give (Workspace below).
     dnnl::primitive_attr attr;
     attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
-    slot->pd = dnnl::convolution_forward::primitive_desc(desc, attr, cpu_engine());
-    const size_t extra = slot->pd.scratchpad_desc().get_size() + slot->pd.src_desc().get_size() +
-                         slot->pd.dst_desc().get_size();
-    if (extra > kMaxExtraBytes) return *slot;
-    slot->primitive = dnnl::convolution_forward(slot->pd);
+    return dnnl::convolution_forward::primitive_desc(desc, attr, cpu_engine());
+  };
+  try {
+    try {
+      slot->pd = primitive_desc(weight_layout != nullptr ? *weight_layout : weights);
+    } catch (const dnnl::error&) {
+      if (weight_layout == nullptr) throw;
+      slot->pd = primitive_desc(weights);
+    }
+    slot->extra_bytes = slot->pd.scratchpad_desc().get_size() + slot->pd.src_desc().get_size() +
+                        slot->pd.dst_desc().get_size();
+    if (slot->extra_bytes <= kMaxExtraBytes) {
+      slot->primitive = dnnl::convolution_forward(slot->pd);
+    }
     slot->available = true;
   } catch (const dnnl::error&) {
     slot->available = false;
@@ -147,11 +164,7 @@ const Kernel& kernel_for(const Problem& problem) {
   return *slot;
 }
 
-memory::format_tag user_tag(bool channels_last) {
-  return channels_last ? memory::format_tag::nhwc : memory::format_tag::nchw;
-}
-
-// The weight in the kernel's transformed layout.
+// The weight in a kernel's transformed layout.
 memory transform_weight(const Kernel& kernel, const torch::Tensor& weight, dnnl::stream& stream) {
   const torch::Tensor plain = weight.contiguous();
   memory user({{plain.size(0), plain.size(1), 3, 3}, memory::data_type::f32,
@@ -163,100 +176,142 @@ memory transform_weight(const Kernel& kernel, const torch::Tensor& weight, dnnl:
   return transformed;
 }
 
-// A weight's transformed form per problem, valid while the weight lives and is unchanged.
+// A weight's transformed forms (one per layout the kernels ask for: bands of one image mostly
+// share theirs), valid while the weight lives and is unchanged.
 struct CachedWeight {
   Sources sources;
-  memory transformed;
+  std::vector<memory> transformed;
 };
 
-memory cached_weight(const Kernel& kernel, const Problem& problem, const torch::Tensor& weight,
-                     dnnl::stream& stream) {
+memory cached_weight(const Kernel& kernel, const torch::Tensor& weight, dnnl::stream& stream) {
   static std::mutex mutex;
-  static std::map<std::pair<const c10::TensorImpl*, Problem>, CachedWeight> cache;
+  static std::map<const c10::TensorImpl*, CachedWeight> cache;
   const std::lock_guard<std::mutex> lock(mutex);
-  const std::pair<const c10::TensorImpl*, Problem> key{weight.unsafeGetTensorImpl(), problem};
   Sources now({weight});
-  auto found = cache.find(key);
-  if (found != cache.end() && found->second.sources.same_as(now)) {
-    return found->second.transformed;
+  auto found = cache.find(weight.unsafeGetTensorImpl());
+  if (found == cache.end() || !found->second.sources.same_as(now)) {
+    for (auto it = cache.begin(); it != cache.end();) {
+      it = it->second.sources.expired() ? cache.erase(it) : std::next(it);
+    }
+    found = cache.insert_or_assign(weight.unsafeGetTensorImpl(), CachedWeight{std::move(now), {}})
+                .first;
   }
-  for (auto it = cache.begin(); it != cache.end();) {
-    it = it->second.sources.expired() ? cache.erase(it) : std::next(it);
+  for (const memory& transformed : found->second.transformed) {
+    if (transformed.get_desc() == kernel.pd.weights_desc()) return transformed;
   }
-  CachedWeight entry{std::move(now), transform_weight(kernel, weight, stream)};
-  return cache.insert_or_assign(key, std::move(entry)).first->second.transformed;
+  found->second.transformed.push_back(transform_weight(kernel, weight, stream));
+  return found->second.transformed.back();
 }
 
-// Per-thread buffers for the blocked input and output and the scratchpad, grown to the largest
-// convolution seen and kept: their sizes vary per layer (8-43 MB at 256x320), and taking them from
-// the allocator per call made it unmap and map ~33 blocks per frame, each faulting its pages in.
-// Held: at most 3 x kMaxExtraBytes per thread that runs the network.
+// One buffer per call for the blocked input, the blocked output and the scratchpad, in a whole
+// number of 8 MiB: exact sizes vary per layer, and the allocator's cache
+// (pipeline/memory_policy.cpp) reuses a block only for requests up to 1.25x smaller, so buffers
+// of exact sizes made it unmap and map ~33 blocks per 256x320 frame, each faulting its pages in.
+// Returned after each call, the block serves the rest of the network too; three buffers kept
+// per thread raised the peak at 1024x1280 by ~200 MB.
 class Workspace {
  public:
-  void* get(int slot, size_t bytes) {
-    torch::Tensor& buffer = buffers_[slot];
-    if (!buffer.defined() || static_cast<size_t>(buffer.numel()) < bytes) {
-      buffer = torch::Tensor();  // freed before its successor is allocated
-      buffer = torch::empty({static_cast<int64_t>(bytes)}, torch::kUInt8);
+  explicit Workspace(const dnnl::convolution_forward::primitive_desc& pd) {
+    const size_t sizes[3] = {pd.src_desc().get_size(), pd.dst_desc().get_size(),
+                             pd.scratchpad_desc().get_size()};
+    constexpr size_t kAlign = 64, kStep = size_t{8} << 20;
+    size_t total = 0;
+    for (int i = 0; i < 3; ++i) {
+      offsets_[i] = total;
+      total += (sizes[i] + kAlign - 1) / kAlign * kAlign;
     }
-    return buffer.data_ptr();
+    buffer_ = torch::empty({static_cast<int64_t>((total + kStep - 1) / kStep * kStep)},
+                           torch::kUInt8);
   }
+  void* source() { return at(0); }
+  void* destination() { return at(1); }
+  void* scratchpad() { return at(2); }
 
  private:
-  torch::Tensor buffers_[3];
+  void* at(int i) { return static_cast<uint8_t*>(buffer_.data_ptr()) + offsets_[i]; }
+  torch::Tensor buffer_;
+  size_t offsets_[3] = {0, 0, 0};
 };
 
-enum Slot { kSource, kDestination, kScratchpad };
+// Rows [row, row + rows) of a float32 [N,C,H,W] tensor in any strided layout, as oneDNN memory.
+memory rows_of(const torch::Tensor& t, int64_t row, int64_t rows) {
+  const memory::desc desc({t.size(0), t.size(1), rows, t.size(3)}, memory::data_type::f32,
+                          memory::dims(t.strides().begin(), t.strides().end()));
+  return memory(desc, cpu_engine(), t.data_ptr<float>() + row * t.stride(2));
+}
 
-// The convolution on the kernel: the input reordered into the kernel's blocked layout, the
-// output reordered back into the input's layout (NHWC for a channels-last input or weight, as
-// LibTorch's convolution returns).
-torch::Tensor run(const Kernel& kernel, const torch::Tensor& input, const torch::Tensor& weight,
-                  const memory& transformed, const torch::Tensor& bias, dnnl::stream& stream) {
-  const bool channels_last = input.suggest_memory_format() == at::MemoryFormat::ChannelsLast ||
-                             weight.suggest_memory_format() == at::MemoryFormat::ChannelsLast;
-  const at::MemoryFormat format =
-      channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
-  const torch::Tensor x = input.contiguous(format);
-  const int64_t n = x.size(0), c = x.size(1), h = x.size(2), w = x.size(3), k = weight.size(0);
-  dnnl::engine& engine = cpu_engine();
-
-  memory src_user({{n, c, h, w}, memory::data_type::f32, user_tag(channels_last)}, engine,
-                  x.data_ptr());
-  thread_local Workspace workspace;
-  memory src(kernel.pd.src_desc(), engine,
-             workspace.get(kSource, kernel.pd.src_desc().get_size()));
+// Output rows [out_row, out_row + out_rows) of the convolution on `kernel`, read from input rows
+// [in_row, in_row + in_rows): the input band reordered into the kernel's blocked layout, the
+// output band reordered back into `out`'s layout.
+void run_band(const Kernel& kernel, const torch::Tensor& x, int64_t in_row, int64_t in_rows,
+              const memory& transformed, const torch::Tensor& bias, torch::Tensor& out,
+              int64_t out_row, int64_t out_rows, dnnl::stream& stream) {
+  Workspace workspace(kernel.pd);
+  memory src_user = rows_of(x, in_row, in_rows);
+  memory src(kernel.pd.src_desc(), cpu_engine(),
+             workspace.source());
   dnnl::reorder(src_user, src).execute(stream, src_user, src);
-
-  memory dst(kernel.pd.dst_desc(), engine,
-             workspace.get(kDestination, kernel.pd.dst_desc().get_size()));
+  memory dst(kernel.pd.dst_desc(), cpu_engine(),
+             workspace.destination());
   std::unordered_map<int, memory> args{
       {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, transformed}, {DNNL_ARG_DST, dst}};
-  torch::Tensor bias_plain;
   if (bias.defined()) {
-    bias_plain = bias.to(torch::kFloat32).contiguous();
-    args.emplace(DNNL_ARG_BIAS, memory({{k}, memory::data_type::f32, memory::format_tag::x},
-                                       engine, bias_plain.data_ptr()));
+    args.emplace(DNNL_ARG_BIAS,
+                 memory({{bias.size(0)}, memory::data_type::f32, memory::format_tag::x},
+                        cpu_engine(), bias.data_ptr()));
   }
   args.emplace(DNNL_ARG_SCRATCHPAD,
-               memory(kernel.pd.scratchpad_desc(), engine,
-                      workspace.get(kScratchpad, kernel.pd.scratchpad_desc().get_size())));
+               memory(kernel.pd.scratchpad_desc(), cpu_engine(),
+                      workspace.scratchpad()));
   kernel.primitive.execute(stream, args);
-
-  torch::Tensor out = torch::empty({n, k, h, w}, x.options().memory_format(format));
-  memory dst_user({{n, k, h, w}, memory::data_type::f32, user_tag(channels_last)}, engine,
-                  out.data_ptr());
+  memory dst_user = rows_of(out, out_row, out_rows);
   dnnl::reorder(dst, dst_user).execute(stream, dst, dst_user);
   stream.wait();
-  return out;
+}
+
+// One band of output rows and the input rows it reads (one more on each inner side).
+struct Band {
+  int64_t out_row, out_rows, in_row, in_rows;
+  const Kernel* kernel;
+};
+
+// The whole image as one band where its kernel fits kMaxExtraBytes, else bands of a multiple of
+// 4 rows (the kernel's tile) that fit, each reading one halo row on its inner sides: a 1024x1280
+// frame's 1/4-resolution GRU needs 520 MB whole and runs in 16 bands. Empty where a band's
+// kernel is missing.
+std::vector<Band> bands_for(const torch::Tensor& x, const torch::Tensor& weight, bool bias) {
+  const int64_t n = x.size(0), c = x.size(1), k = weight.size(0), h = x.size(2), w = x.size(3);
+  const Kernel& whole = kernel_for(whole_image(x, weight, bias));
+  if (!whole.available) return {};
+  if (whole.extra_bytes <= kMaxExtraBytes) return {{0, h, 0, h, &whole}};
+  int64_t rows = static_cast<int64_t>(static_cast<double>(h) * kMaxExtraBytes /
+                                      static_cast<double>(whole.extra_bytes)) /
+                 4 * 4;
+  for (rows = std::max<int64_t>(rows, 4);; rows -= 4) {
+    std::vector<Band> bands;
+    bool fits = true;
+    for (int64_t row = 0; row < h && fits; row += rows) {
+      const int64_t end = std::min(h, row + rows);
+      const int64_t in_row = std::max<int64_t>(0, row - 1), in_end = std::min(h, end + 1);
+      const memory::desc first_layout =
+          bands.empty() ? memory::desc() : bands.front().kernel->pd.weights_desc();
+      const Kernel& kernel =
+          kernel_for({n, c, k, in_end - in_row, w, bias, row == 0 ? 1 : 0, end == h ? 1 : 0},
+                     bands.empty() ? nullptr : &first_layout);
+      if (!kernel.available) return {};
+      fits = kernel.extra_bytes <= kMaxExtraBytes;
+      bands.push_back({row, end - row, in_row, in_end - in_row, &kernel});
+    }
+    if (fits) return bands;
+    if (rows == 4) return {};
+  }
 }
 
 // The Winograd convolution, or an undefined tensor where oneDNN has no kernel for it.
-torch::Tensor winograd(const torch::Tensor& x, const torch::Tensor& weight,
+torch::Tensor winograd(const torch::Tensor& input, const torch::Tensor& weight,
                        const torch::Tensor& bias) {
-  const Problem problem = problem_of(x, weight, bias.defined());
-  const Kernel& kernel = kernel_for(problem);
-  if (!kernel.available) return {};
+  const std::vector<Band> bands = bands_for(input, weight, bias.defined());
+  if (bands.empty()) return {};
   const int64_t groups = 1;
   const std::vector<int64_t> ones{1, 1};
   // The guard keeps a view of the inputs: they live until it ends.
@@ -264,15 +319,28 @@ torch::Tensor winograd(const torch::Tensor& x, const torch::Tensor& weight,
   at::RecordFunction guard(at::RecordScope::FUNCTION);
   if (guard.isActive()) {
     if (guard.needsInputs()) {
-      inputs = {x, weight, bias, ones, ones, ones, groups};
+      inputs = {input, weight, bias, ones, ones, ones, groups};
       guard.before(kWinogradScope, &inputs);
     } else {
       guard.before(kWinogradScope);
     }
   }
+  // The output in the input's layout: NHWC for a channels-last input or weight, as LibTorch's
+  // convolution returns.
+  const bool channels_last = input.suggest_memory_format() == at::MemoryFormat::ChannelsLast ||
+                             weight.suggest_memory_format() == at::MemoryFormat::ChannelsLast;
+  const at::MemoryFormat format =
+      channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  const torch::Tensor x = input.contiguous(format);
+  const torch::Tensor bias_plain = bias.defined() ? bias.contiguous() : bias;
+  torch::Tensor out = torch::empty({x.size(0), weight.size(0), x.size(2), x.size(3)},
+                                   x.options().memory_format(format));
   dnnl::stream stream(cpu_engine());
-  const memory transformed = cached_weight(kernel, problem, weight, stream);
-  torch::Tensor out = run(kernel, x, weight, transformed, bias, stream);
+  for (const Band& band : bands) {
+    const memory transformed = cached_weight(*band.kernel, weight, stream);
+    run_band(*band.kernel, x, band.in_row, band.in_rows, transformed, bias_plain, out,
+             band.out_row, band.out_rows, stream);
+  }
   if (guard.isActive() && guard.needsOutputs()) guard.setOutputs(std::vector<c10::IValue>{out});
   return out;
 }
@@ -299,9 +367,20 @@ bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
                       torch::IntArrayRef dilation, int64_t groups) {
   if (!may_apply(x, weight, stride, padding, dilation, groups)) return false;
 #if TISTSL_HAVE_ONEDNN
-  return kernel_for(problem_of(x, weight, true)).available;
+  return kernel_for(whole_image(x, weight, true)).available;
 #else
   return false;
+#endif
+}
+
+int64_t winograd_band_rows(const torch::Tensor& x, const torch::Tensor& weight) {
+  const std::vector<int64_t> ones{1, 1};
+  if (!may_apply(x, weight, ones, ones, ones, 1)) return 0;
+#if TISTSL_HAVE_ONEDNN
+  const std::vector<Band> bands = bands_for(x, weight, /*bias=*/true);
+  return bands.empty() ? 0 : bands.front().out_rows;
+#else
+  return 0;
 #endif
 }
 

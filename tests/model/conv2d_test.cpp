@@ -48,6 +48,28 @@ TEST(Conv2d, WinogradMatchesLibTorch) {
   }
 }
 
+// An image whose Winograd convolution would take more than 64 MiB extra runs in bands of rows,
+// each reading a halo row from its neighbours: the same result as one convolution, at the band
+// edges too, in both layouts and with a batch.
+TEST(Conv2d, WinogradInBandsMatchesLibTorch) {
+  const torch::NoGradGuard no_grad;
+  torch::manual_seed(3);
+  for (const torch::MemoryFormat format :
+       {torch::MemoryFormat::ChannelsLast, torch::MemoryFormat::Contiguous}) {
+    const torch::Tensor x = torch::randn({2, 64, 252, 640}).contiguous(format);
+    const torch::Tensor weight = torch::randn({64, 64, 3, 3}) * 0.05, bias = torch::randn({64});
+    const int64_t rows = winograd_band_rows(x, weight);
+    if (rows == 0) GTEST_SKIP() << "oneDNN has no Winograd kernel on this CPU";
+    EXPECT_LT(rows, x.size(2));
+    EXPECT_EQ(rows % 4, 0);
+    const torch::Tensor expected = torch::conv2d(x, weight, bias, 1, 1);
+    const torch::Tensor actual = conv2d(x, weight, bias, kOnes, kOnes, kOnes, 1);
+    EXPECT_LT(relative_error(actual, expected), 2e-5);
+    EXPECT_EQ(actual.suggest_memory_format(), expected.suggest_memory_format());
+  }
+  EXPECT_EQ(winograd_band_rows(torch::randn({1, 64, 48, 64}), torch::randn({64, 64, 3, 3})), 48);
+}
+
 // A layer's transformed weight is kept, and made again when the weight changes in place (an
 // optimiser step) or is replaced.
 TEST(Conv2d, LayerSeesItsWeightChange) {

@@ -50,6 +50,22 @@ bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
                       torch::IntArrayRef stride, torch::IntArrayRef padding,
                       torch::IntArrayRef dilation, int64_t groups);
 
+// While alive, conv2d on this thread takes LibTorch's convolution only: for passes whose weights
+// change before they are used again, such as the EMA teacher in training. Transforming its weights
+// for the Winograd kernels on every step (13-21 ms per MB of weight) cost more than the pass saved
+// (four training tests took 3-6x as long), and a resumed run, whose first teacher pass would find
+// fresh weights, must compute what the uninterrupted run computed.
+class NoWinogradGuard {
+ public:
+  NoWinogradGuard();
+  ~NoWinogradGuard();
+  NoWinogradGuard(const NoWinogradGuard&) = delete;
+  NoWinogradGuard& operator=(const NoWinogradGuard&) = delete;
+
+ private:
+  bool previous_;
+};
+
 // The output rows per band of conv2d's Winograd path for a 3x3, stride-1, padding-1 convolution:
 // the height where the whole image fits in 64 MiB of extra memory (blocked copies, scratchpad),
 // fewer where it does not (bands with one halo row on each inner side), 0 where the Winograd

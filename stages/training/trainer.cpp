@@ -5,6 +5,7 @@
 #include <string>
 #include <utility>
 
+#include "model/conv2d.h"
 #include "model/ema.h"
 #include "stages/network/image_tensor.h"
 #include "stages/training/teacher_crop.h"
@@ -175,6 +176,8 @@ std::vector<torch::Tensor> Trainer::teacher_predict(const torch::Tensor& left,
                                                     const torch::Tensor& right, model::Mode mode) {
   if (!has_teacher()) throw std::logic_error("teacher_predict: pretraining has no teacher");
   torch::NoGradGuard no_grad;
+  // The EMA teacher changes every step: its pass runs LibTorch's convolutions (model/conv2d.h).
+  const model::NoWinogradGuard no_winograd;
   std::vector<torch::Tensor> disparity;
   for (const model::Prediction& prediction :
        teacher_->forward_clip(left, right, mode, options_.iters, model::Outputs::kInference)) {

@@ -101,6 +101,14 @@ TEST(Conv2d, GradientsAutocastAndOtherShapesUseLibTorch) {
   at::autocast::set_cpu_enabled(true);
   EXPECT_FALSE(winograd_applies(p.x, p.weight, kOnes, kOnes, kOnes, 1));
   at::autocast::set_cpu_enabled(false);
+  {
+    const NoWinogradGuard no_winograd;
+    EXPECT_FALSE(winograd_applies(p.x, p.weight, kOnes, kOnes, kOnes, 1));
+    EXPECT_TRUE(torch::equal(conv2d(p.x, p.weight, torch::Tensor(), kOnes, kOnes, kOnes, 1),
+                             torch::conv2d(p.x, p.weight, {}, 1, 1)));
+  }
+  EXPECT_EQ(winograd_applies(p.x, p.weight, kOnes, kOnes, kOnes, 1),
+            winograd_band_rows(p.x, p.weight) > 0);
   EXPECT_FALSE(winograd_applies(p.x, p.weight, {2, 2}, kOnes, kOnes, 1));
   EXPECT_FALSE(winograd_applies(p.x, p.weight, kOnes, {0, 0}, kOnes, 1));
   EXPECT_FALSE(winograd_applies(p.x.narrow(2, 0, 8).narrow(3, 0, 8), p.weight, kOnes, kOnes,

@@ -47,8 +47,9 @@ thread_local bool winograd_enabled = true;  // NoWinogradGuard
 
 bool may_apply(const torch::Tensor& x, const torch::Tensor& weight, torch::IntArrayRef stride,
                torch::IntArrayRef padding, torch::IntArrayRef dilation, int64_t groups) {
-  if (!winograd_enabled || !x.defined() || !x.is_cpu() || x.dim() != 4 || x.scalar_type() != torch::kFloat32 ||
-      !weight.is_cpu() || weight.scalar_type() != torch::kFloat32 ||
+  if (!winograd_enabled || !x.defined() || !x.is_cpu() || x.dim() != 4 ||
+      x.scalar_type() != torch::kFloat32 || !weight.is_cpu() ||
+      weight.scalar_type() != torch::kFloat32 ||
       torch::GradMode::is_enabled() || at::autocast::is_cpu_enabled() ||
       !at::globalContext().userEnabledMkldnn() ||
       !is_3x3_same(weight, stride, padding, dilation, groups) || weight.size(1) != x.size(1)) {

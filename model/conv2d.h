@@ -52,9 +52,10 @@ bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
 
 // While alive, conv2d on this thread takes LibTorch's convolution only: for passes whose weights
 // change before they are used again, such as the EMA teacher in training. Transforming its weights
-// for the Winograd kernels on every step (13-21 ms per MB of weight) cost more than the pass saved
-// (four training tests took 3-6x as long), and a resumed run, whose first teacher pass would find
-// fresh weights, must compute what the uninterrupted run computed.
+// for the Winograd kernels on every step (~8 ms per MB of weight) cost more than the pass saved
+// (four training tests took 3-6x as long). A guard, not a rule on how often a weight changes: a
+// rule would switch kernels within a run, and a resumed run would compute other bits than the
+// uninterrupted one.
 class NoWinogradGuard {
  public:
   NoWinogradGuard();

@@ -92,7 +92,8 @@ std::string shaped_key(const at::RecordFunction& fn) {
 }
 
 // aten's convolutions and the Winograd one (model/conv2d.h), which records itself with
-// aten::mkldnn_convolution's inputs and counts the arithmetic of the direct convolution it replaces.
+// aten::mkldnn_convolution's inputs and counts the arithmetic of the direct convolution it
+// replaces.
 bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution" ||
          name == model::kWinogradScope;

@@ -93,6 +93,14 @@ struct Sources {
   }
 };
 
+// Drops the entries of a cache whose source tensors are gone (their weak pointers expired).
+template <typename Cache>
+void erase_expired(Cache& cache) {
+  for (auto it = cache.begin(); it != cache.end();) {
+    it = it->second.sources.expired() ? cache.erase(it) : std::next(it);
+  }
+}
+
 #if TISTSL_HAVE_ONEDNN
 
 using dnnl::memory;
@@ -194,9 +202,7 @@ memory cached_weight(const Kernel& kernel, const torch::Tensor& weight, dnnl::st
   Sources now({weight});
   auto found = cache.find(weight.unsafeGetTensorImpl());
   if (found == cache.end() || !found->second.sources.same_as(now)) {
-    for (auto it = cache.begin(); it != cache.end();) {
-      it = it->second.sources.expired() ? cache.erase(it) : std::next(it);
-    }
+    erase_expired(cache);
     found = cache.insert_or_assign(weight.unsafeGetTensorImpl(), CachedWeight{std::move(now), {}})
                 .first;
   }
@@ -252,11 +258,9 @@ void run_band(const Kernel& kernel, const torch::Tensor& x, int64_t in_row, int6
               int64_t out_row, int64_t out_rows, dnnl::stream& stream) {
   Workspace workspace(kernel.pd);
   memory src_user = rows_of(x, in_row, in_rows);
-  memory src(kernel.pd.src_desc(), cpu_engine(),
-             workspace.source());
+  memory src(kernel.pd.src_desc(), cpu_engine(), workspace.source());
   dnnl::reorder(src_user, src).execute(stream, src_user, src);
-  memory dst(kernel.pd.dst_desc(), cpu_engine(),
-             workspace.destination());
+  memory dst(kernel.pd.dst_desc(), cpu_engine(), workspace.destination());
   std::unordered_map<int, memory> args{
       {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, transformed}, {DNNL_ARG_DST, dst}};
   if (bias.defined()) {
@@ -265,8 +269,7 @@ void run_band(const Kernel& kernel, const torch::Tensor& x, int64_t in_row, int6
                         cpu_engine(), bias.data_ptr()));
   }
   args.emplace(DNNL_ARG_SCRATCHPAD,
-               memory(kernel.pd.scratchpad_desc(), cpu_engine(),
-                      workspace.scratchpad()));
+               memory(kernel.pd.scratchpad_desc(), cpu_engine(), workspace.scratchpad()));
   kernel.primitive.execute(stream, args);
   memory dst_user = rows_of(out, out_row, out_rows);
   dnnl::reorder(dst, dst_user).execute(stream, dst, dst_user);
@@ -283,9 +286,9 @@ struct Band {
 // 4 rows (the kernel's tile) that fit, each reading one halo row on its inner sides: a 1024x1280
 // frame's 1/4-resolution GRU needs 520 MB whole and runs in 16 bands. Empty where a band's
 // kernel is missing.
-std::vector<Band> bands_for(const torch::Tensor& x, const torch::Tensor& weight, bool bias) {
-  const int64_t n = x.size(0), c = x.size(1), k = weight.size(0), h = x.size(2), w = x.size(3);
-  const Kernel& whole = kernel_for(whole_image(x, weight, bias));
+std::vector<Band> plan_bands(const Problem& image) {
+  const auto [n, c, k, h, w, bias, above, below] = image;
+  const Kernel& whole = kernel_for(image);
   if (!whole.available) return {};
   if (whole.extra_bytes <= kMaxExtraBytes) return {{0, h, 0, h, &whole}};
   int64_t rows = static_cast<int64_t>(static_cast<double>(h) * kMaxExtraBytes /
@@ -311,10 +314,23 @@ std::vector<Band> bands_for(const torch::Tensor& x, const torch::Tensor& weight,
   }
 }
 
+// plan_bands, planned once per problem: the search tries band heights and asks for a kernel per
+// band, work that every call of a layer would otherwise repeat.
+const std::vector<Band>& bands_for(const torch::Tensor& x, const torch::Tensor& weight,
+                                   bool bias) {
+  static std::mutex mutex;
+  static std::map<Problem, std::vector<Band>> plans;
+  const Problem image = whole_image(x, weight, bias);
+  const std::lock_guard<std::mutex> lock(mutex);
+  auto found = plans.find(image);
+  if (found == plans.end()) found = plans.emplace(image, plan_bands(image)).first;
+  return found->second;
+}
+
 // The Winograd convolution, or an undefined tensor where oneDNN has no kernel for it.
 torch::Tensor winograd(const torch::Tensor& input, const torch::Tensor& weight,
                        const torch::Tensor& bias) {
-  const std::vector<Band> bands = bands_for(input, weight, bias.defined());
+  const std::vector<Band>& bands = bands_for(input, weight, bias.defined());
   if (bands.empty()) return {};
   const int64_t groups = 1;
   const std::vector<int64_t> ones{1, 1};
@@ -385,7 +401,7 @@ int64_t winograd_band_rows(const torch::Tensor& x, const torch::Tensor& weight) 
   const std::vector<int64_t> ones{1, 1};
   if (!may_apply(x, weight, ones, ones, ones, 1)) return 0;
 #if TISTSL_HAVE_ONEDNN
-  const std::vector<Band> bands = bands_for(x, weight, /*bias=*/true);
+  const std::vector<Band>& bands = bands_for(x, weight, /*bias=*/true);
   return bands.empty() ? 0 : bands.front().out_rows;
 #else
   return 0;
@@ -427,9 +443,7 @@ ConvWeights derived_weights(const char* purpose, const std::vector<torch::Tensor
   Sources now(sources);
   auto found = cache.find(key);
   if (found != cache.end() && found->second.sources.same_as(now)) return found->second.weights;
-  for (auto it = cache.begin(); it != cache.end();) {
-    it = it->second.sources.expired() ? cache.erase(it) : std::next(it);
-  }
+  erase_expired(cache);
   const torch::NoGradGuard no_grad;
   Entry entry{std::move(now), derive()};
   return cache.insert_or_assign(key, std::move(entry)).first->second.weights;

@@ -140,11 +140,16 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in, int64_t planes, int64_t stride)
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
   torch::Tensor y = conv_batch_norm(*conv1, *norm1, x).relu_();
   y = conv_batch_norm(*conv2, *norm2, y).relu_();
-  // Out of place: the in-place ReLU above saved y for its backward.
   const torch::Tensor shortcut = downsample
                                      ? conv_batch_norm(*downsample[0]->as<nn::Conv2d>(),
                                                        *downsample[1]->as<nn::BatchNorm2d>(), x)
                                      : x;
+  // With gradients out of place: the in-place ReLU above saved y for its backward. Without, in
+  // place, one activation less at the encoder's peak (335 MB at 1024x1280 in float32); the same
+  // sum where both are of one type.
+  if (!torch::GradMode::is_enabled() && y.scalar_type() == shortcut.scalar_type()) {
+    return y.add_(shortcut).relu_();
+  }
   return (y + shortcut).relu_();
 }
 

@@ -1,5 +1,7 @@
 #include "model/context_encoder.h"
 
+#include <utility>
+
 namespace tistsl::model {
 
 namespace nn = torch::nn;
@@ -8,6 +10,14 @@ namespace {
 
 nn::Sequential residual_stage(int64_t in, int64_t out, int64_t stride) {
   return nn::Sequential(ResidualBlock(in, out, stride), ResidualBlock(out, out, 1));
+}
+
+// stage->forward(x) block by block, so that each block's input is freed as soon as the next
+// block has its output: the Sequential's caller would hold the stage's input to the end (at full
+// resolution, 335 MB at 1024x1280 in float32).
+torch::Tensor run_stage(nn::Sequential& stage, torch::Tensor x) {
+  for (const auto& block : stage->children()) x = block->as<ResidualBlockImpl>()->forward(x);
+  return x;
 }
 
 nn::Conv2d head_conv(int64_t out) { return nn::Conv2d(nn::Conv2dOptions(128, out, 3).padding(1)); }
@@ -58,7 +68,7 @@ void ContextEncoderImpl::init_weights() {
 
 ContextFeatures ContextEncoderImpl::forward(const torch::Tensor& image, int64_t levels) {
   torch::Tensor x = conv_batch_norm(*conv1, *norm1, image).relu_();
-  x = layer3->forward(layer2->forward(layer1->forward(x)));
+  x = run_stage(layer3, run_stage(layer2, run_stage(layer1, std::move(x))));
   ContextFeatures out;
   const auto run_heads = [&out](nn::ModuleList& heads, const torch::Tensor& input) {
     out.hidden.push_back(run_head(heads, 0, input));
@@ -66,10 +76,10 @@ ContextFeatures ContextEncoderImpl::forward(const torch::Tensor& image, int64_t 
   };
   run_heads(outputs04, x);
   if (levels == 1) return out;
-  const torch::Tensor y = layer4->forward(x);
+  const torch::Tensor y = run_stage(layer4, x);
   run_heads(outputs08, y);
   if (levels == 2) return out;
-  run_heads(outputs16, layer5->forward(y));
+  run_heads(outputs16, run_stage(layer5, y));
   return out;
 }
 

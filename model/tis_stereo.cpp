@@ -1,5 +1,7 @@
 #include "model/tis_stereo.h"
 
+#include <utility>
+
 #include "model/conv2d.h"
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
@@ -117,12 +119,15 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
       build_gwc_volume(pair.match_left, pair.match_right, options_.disparity_bins(), /*groups=*/8);
   volume = corr_feature_att->forward(corr_stem->forward(volume), features_left[0]);
   const torch::Tensor gev = cost_agg->forward(volume, features_left);
+  if (trace != nullptr) trace->attended_volume = volume;
+  // Not held through the context encoder, the frame's peak (126 MB at 1024x1280 in float32).
+  volume.reset();
   // [B,1,D,H,W] -> [B,D,H,W], softmax over disparity
-  const torch::Tensor logits = torch::GradMode::is_enabled()
-                                   ? conv3d(gev, classifier->weight, {}, 1, 1).squeeze(1)
-                                   : one_output_conv3d_3x3x3(gev, classifier->weight);
-  const torch::Tensor probability = torch::softmax(logits, 1);
-  encoding.init_disp = disparity_regression(probability);
+  encoding.init_disp = disparity_regression(
+      torch::softmax(torch::GradMode::is_enabled()
+                         ? conv3d(gev, classifier->weight, {}, 1, 1).squeeze(1)
+                         : one_output_conv3d_3x3x3(gev, classifier->weight),
+                     1));
   if (outputs == Outputs::kTraining) {
     const torch::Tensor xspx = spx_2->forward(spx_4->forward(features_left[0]), encoding.stem_2x);
     encoding.spx_pred = torch::softmax(spx->forward(xspx), 1);
@@ -134,7 +139,6 @@ FrameEncoding TisStereoImpl::encode(const torch::Tensor& left, const torch::Tens
   if (trace != nullptr) {
     trace->features_left = features_left;
     trace->match_left = pair.match_left;
-    trace->attended_volume = volume;
     trace->geo_encoding_volume = gev;
     trace->init_disp = encoding.init_disp;
   }
@@ -168,6 +172,16 @@ void TisStereoImpl::fuse(std::vector<torch::Tensor>& net, const std::vector<torc
 FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const TemporalState* previous,
                                       bool record_state, int64_t iters, Outputs outputs,
                                       Trace* trace) {
+  if (previous == nullptr) {
+    return refine_consuming(encoding, nullptr, record_state, iters, outputs, trace);
+  }
+  TemporalState shared = *previous;  // the caller's tensors, referenced, not copied
+  return refine_consuming(encoding, &shared, record_state, iters, outputs, trace);
+}
+
+FramePrediction TisStereoImpl::refine_consuming(const FrameEncoding& encoding,
+                                                TemporalState* previous, bool record_state,
+                                                int64_t iters, Outputs outputs, Trace* trace) {
   TORCH_CHECK(iters >= 1, "iterations must be >= 1, got ", iters);
   TORCH_CHECK(previous == nullptr || static_cast<int64_t>(previous->hidden.size()) >= iters,
               "the neighbour frame ran ", previous ? previous->hidden.size() : 0,
@@ -183,7 +197,10 @@ FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const Tempo
   for (int64_t itr = 0; itr < iters; ++itr) {
     // No gradient along the disparity chain; the lookups still carry gradients to the GEV.
     disp = disp.detach();
-    if (previous != nullptr) fuse(net, previous->hidden[itr]);
+    if (previous != nullptr) {
+      fuse(net, previous->hidden[itr]);
+      previous->hidden[itr].clear();
+    }
     if (record_state) result.state.hidden.push_back(net);
     const torch::Tensor geo = encoding.geo->lookup(disp).contiguous(memory_format_);
     if (trace != nullptr && itr == 0) trace->geo_iter0 = geo;
@@ -244,6 +261,14 @@ FramePrediction TisStereoImpl::forward_frame(const torch::Tensor& left, const to
   return refine(encoding, previous, /*record_state=*/true, iters, outputs);
 }
 
+FramePrediction TisStereoImpl::forward_frame(const torch::Tensor& left, const torch::Tensor& right,
+                                             TemporalState&& previous, int64_t iters,
+                                             Outputs outputs) {
+  const FrameEncoding encoding = encode(left, right, outputs);
+  return refine_consuming(encoding, previous.empty() ? nullptr : &previous, /*record_state=*/true,
+                          iters, outputs, /*trace=*/nullptr);
+}
+
 std::vector<Prediction> TisStereoImpl::forward_clip(const torch::Tensor& left,
                                                     const torch::Tensor& right, Mode mode,
                                                     int64_t iters, Outputs outputs) {
@@ -261,8 +286,7 @@ std::vector<Prediction> TisStereoImpl::forward_clip(const torch::Tensor& left,
   TemporalState neighbour;
   for (int64_t step = 0; step < frames; ++step) {
     const int64_t t = mode == Mode::kForward ? step : frames - 1 - step;
-    FramePrediction frame =
-        forward_frame(left[t], right[t], step == 0 ? nullptr : &neighbour, iters, outputs);
+    FramePrediction frame = forward_frame(left[t], right[t], std::move(neighbour), iters, outputs);
     predictions[t] = std::move(frame.prediction);
     neighbour = std::move(frame.state);
   }

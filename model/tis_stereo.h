@@ -86,6 +86,12 @@ class TisStereoImpl : public torch::nn::Module {
   FramePrediction forward_frame(const torch::Tensor& left, const torch::Tensor& right,
                                 const TemporalState* previous, int64_t iters = 12,
                                 Outputs outputs = Outputs::kInference);
+  // The same, consuming `previous` (empty = none): each iteration's neighbour states are freed
+  // once fused, so a stream holds about one frame's states instead of two (12 iterations at 1/4,
+  // 1/8 and 1/16: 660 MB at 1024x1280 for the official preset in float32).
+  FramePrediction forward_frame(const torch::Tensor& left, const torch::Tensor& right,
+                                TemporalState&& previous, int64_t iters = 12,
+                                Outputs outputs = Outputs::kInference);
   // A clip [T,N,3,H,W] in any mode; predictions in time order.
   std::vector<Prediction> forward_clip(const torch::Tensor& left, const torch::Tensor& right,
                                        Mode mode, int64_t iters = 12,
@@ -151,6 +157,10 @@ class TisStereoImpl : public torch::nn::Module {
                               const torch::Tensor& stem_2x);
   void encode_context(const torch::Tensor& image, FrameEncoding& encoding, Trace* trace);
   void fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other);
+  // refine(), dropping each of `previous`'s hidden states (nullptr = none) once fused.
+  FramePrediction refine_consuming(const FrameEncoding& encoding, TemporalState* previous,
+                                   bool record_state, int64_t iters, Outputs outputs,
+                                   Trace* trace);
   torch::Tensor temporal_filter(const torch::Tensor& disparity,
                                 const torch::Tensor& neighbour) const;
 

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <stdexcept>
+#include <utility>
 
 #include "stages/matchers/network_matcher_model.h"
 #include "stages/network/image_tensor.h"
@@ -51,7 +52,7 @@ class NetworkMatcher : public MatcherStage {
       return disparity_to_mat(padder.unpad(network_->forward(left, right, options_.iters).final()));
     }
     model::FramePrediction prediction =
-        network_->forward_frame(left, right, state_.empty() ? nullptr : &state_, options_.iters);
+        network_->forward_frame(left, right, std::move(state_), options_.iters);
     state_ = std::move(prediction.state);
     return disparity_to_mat(padder.unpad(prediction.prediction.final()));
   }

@@ -110,6 +110,27 @@ TEST_F(Modes, StreamingFrameByFrameEqualsClipForward) {
   }
 }
 
+// The overload that takes the neighbour's state by rvalue drops each iteration's states once
+// fused (a stream then holds about one frame's states, not two) and predicts the same frames;
+// the one that takes a pointer leaves the caller's state whole.
+TEST_F(Modes, AConsumedStateIsFreedAsItIsFusedAndGivesTheSameFrames) {
+  TemporalState by_pointer, consumed;
+  for (int64_t t = 0; t < left_.size(0); ++t) {
+    FramePrediction a =
+        network_->forward_frame(left_[t], right_[t], t == 0 ? nullptr : &by_pointer, kIters);
+    FramePrediction b = network_->forward_frame(left_[t], right_[t], std::move(consumed), kIters);
+    EXPECT_EQ(max_diff(a.prediction.final(), b.prediction.final()), 0.0) << "frame " << t;
+    if (t > 0) {
+      ASSERT_EQ(consumed.hidden.size(), static_cast<size_t>(kIters));
+      for (const auto& level_states : consumed.hidden) EXPECT_TRUE(level_states.empty());
+      EXPECT_TRUE(consumed.disparity.defined());
+      for (const auto& level_states : by_pointer.hidden) EXPECT_EQ(level_states.size(), 3u);
+    }
+    by_pointer = std::move(a.state);
+    consumed = std::move(b.state);
+  }
+}
+
 TEST_F(Modes, TrainingOutputsHoldInitialAndEveryIteration) {
   const auto training =
       network_->forward_clip(left_, right_, Mode::kForward, 3, Outputs::kTraining);

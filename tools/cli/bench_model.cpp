@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "model/tis_stereo.h"
 #include "pipeline/run_report.h"
@@ -136,11 +137,15 @@ void run_bench_model(const BenchModelOptions& o) {
   const torch::Tensor left = image(), right = image();
   const bool stream = o.mode == stages::InferenceMode::kForward;
   model::TemporalState state;
+  // As the network matcher runs each mode: IP keeps no temporal state (recording it held every
+  // iteration's hidden states, 660 MB at 1024x1280 for the official preset in float32).
   const auto run_once = [&] {
     const stages::PrecisionScope scope(precision, device);
-    model::FramePrediction frame =
-        network->forward_frame(left, right, stream && !state.empty() ? &state : nullptr, o.iters);
-    if (stream) state = std::move(frame.state);
+    if (stream) {
+      state = network->forward_frame(left, right, std::move(state), o.iters).state;
+    } else {
+      network->forward(left, right, o.iters);
+    }
     stages::synchronize(device);
   };
   const ProfiledPasses passes = profile_passes(run_once, stream, o.profile);

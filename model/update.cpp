@@ -1,5 +1,7 @@
 #include "model/update.h"
 
+#include <vector>
+
 #include "model/conv2d.h"
 #include "model/precision.h"
 
@@ -58,6 +60,30 @@ torch::Tensor in_layout_of(const torch::Tensor& x, const torch::Tensor& like) {
   return x.as_strided(x.sizes(), {x.stride(0), 1, x.size(3), 1});
 }
 
+// torch::cat({a, b}, 1) without a copy where b lies right after a in memory with a's strides,
+// as neighbouring chunks of one tensor do (the context's cz and cr), in either layout.
+torch::Tensor adjacent_channels(const torch::Tensor& a, const torch::Tensor& b) {
+  const bool adjacent = a.sizes() == b.sizes() && a.strides() == b.strides() &&
+                        a.dtype() == b.dtype() && a.storage().is_alias_of(b.storage()) &&
+                        b.storage_offset() == a.storage_offset() + a.size(1) * a.stride(1);
+  if (!adjacent) return torch::cat({a, b}, 1);
+  std::vector<int64_t> sizes = a.sizes().vec();
+  sizes[1] *= 2;
+  return a.as_strided(sizes, a.strides(), a.storage_offset());
+}
+
+// convd1(disp) (one input channel, 7x7). At inference under CPU autocast it stays in float32,
+// as its input is: oneDNN's bf16 kernels run that shape at ~90 GFLOP/s against ~235 in float32
+// (4.3 against 1.6 ms of a 256x320 frame). The next convolution takes its output in bf16.
+torch::Tensor disparity_features(nn::Conv2dImpl& convd1, const torch::Tensor& disp) {
+  if (torch::GradMode::is_enabled() || !disp.is_cpu() || !at::autocast::is_cpu_enabled() ||
+      disp.scalar_type() != torch::kFloat32) {
+    return convd1.forward(disp);
+  }
+  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
+  return convd1.forward(disp);
+}
+
 }  // namespace
 
 torch::Tensor pool2x(const torch::Tensor& x) {
@@ -86,9 +112,27 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   std::vector<torch::Tensor> parts{h.to(type)};
   for (const torch::Tensor& input : inputs) parts.push_back(input.to(type));
   const torch::Tensor hx = torch::cat(parts, 1);
-  const torch::Tensor z = conv2d(*convz, hx).add_(context[0]).sigmoid_();
-  const torch::Tensor r = conv2d(*convr, hx).add_(context[1]).sigmoid_();
   const bool training = torch::GradMode::is_enabled();
+  torch::Tensor z, r;
+  if (training) {
+    z = conv2d(*convz, hx).add_(context[0]).sigmoid_();
+    r = conv2d(*convr, hx).add_(context[1]).sigmoid_();
+  } else {
+    // Inference: z and r from one convolution with both weights, one pass over hx for twice the
+    // outputs (the narrow GRUs of the small preset run at a lower rate per output), and one add
+    // and sigmoid over both.
+    const ConvWeights zr = derived_weights(
+        "z and r stacked", {convz->weight, convz->bias, convr->weight, convr->bias}, [&] {
+          return ConvWeights{torch::cat({convz->weight, convr->weight}, 0)
+                                 .contiguous(convz->weight.suggest_memory_format()),
+                             torch::cat({convz->bias, convr->bias})};
+        });
+    const torch::Tensor gates = conv2d(hx, zr.weight, zr.bias, {1, 1}, {1, 1}, {1, 1}, 1)
+                                    .add_(adjacent_channels(context[0], context[1]))
+                                    .sigmoid_();
+    z = gates.narrow(1, 0, h.size(1));
+    r = gates.narrow(1, h.size(1), h.size(1));
+  }
   torch::Tensor rhx;
   if (training) {
     parts[0] = (r * h).to(type);
@@ -119,7 +163,7 @@ torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch:
   const torch::Tensor cor = conv2d(*convc2, convc1->forward(geo).relu_()).relu_();
   // One-channel input and weight leave the layout open; this one follows the geometry's.
   const torch::Tensor disp_in = in_layout_of(disp, cor);
-  const torch::Tensor dis = conv2d(*convd2, convd1->forward(disp_in).relu_()).relu_();
+  const torch::Tensor dis = conv2d(*convd2, disparity_features(*convd1, disp_in).relu_()).relu_();
   if (!torch::GradMode::is_enabled()) return motion_with_disparity(cor, dis, disp_in);
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
   // The motion features only enter the GRU's convolutions, so the raw disparity may take their

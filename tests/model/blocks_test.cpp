@@ -171,18 +171,27 @@ TEST(TemporalFusion, IdentityAtInitialisation) {
   EXPECT_TRUE(torch::equal(fusion->forward(h, other), h));
 }
 
+// Inference folds the gate into conv_f; in channels-last it pools each state in one pass, in
+// blocks of 16 channels (24: a partial block).
 TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
   torch::manual_seed(11);
-  TemporalFusion fusion(16, 4);
+  TemporalFusion fusion(24, 4);
   {
     torch::NoGradGuard no_grad;
     for (auto& parameter : fusion->parameters()) parameter.normal_(0.0, 0.3);
   }
-  const torch::Tensor h = torch::randn({1, 16, 6, 10});
-  const torch::Tensor other = torch::randn({1, 16, 6, 10});
-  const torch::Tensor reference = fusion->forward(h, other);  // gradients on: the concatenation
-  torch::NoGradGuard no_grad;
-  EXPECT_LT((fusion->forward(h, other) - reference).abs().max().item<double>(), 1e-5);
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    const torch::Tensor h = (torch::randn({1, 24, 6, 10}) + 0.5).contiguous(format);
+    const torch::Tensor other = (torch::randn({1, 24, 6, 10}) - 0.5).contiguous(format);
+    torch::Tensor reference;
+    {
+      torch::AutoGradMode gradients(true);  // the concatenation
+      reference = fusion->forward(h, other);
+    }
+    torch::NoGradGuard no_grad;
+    EXPECT_LT((fusion->forward(h, other) - reference).abs().max().item<double>(), 1e-5);
+    EXPECT_GT((reference - h).abs().max().item<double>(), 1e-2);
+  }
 }
 
 TEST(DispHead, InferenceTapsMatchTheConvolution) {
@@ -200,7 +209,8 @@ TEST(DispHead, InferenceTapsMatchTheConvolution) {
   }
 }
 
-// Inference writes r h over the concatenation's state channels instead of concatenating again.
+// Inference stacks the z and r convolutions and writes r h over the concatenation's state
+// channels instead of concatenating again.
 TEST(ConvGru, InferenceReusesTheConcatenationWithTheSameResult) {
   torch::manual_seed(15);
   ConvGRU gru(8, 12);
@@ -209,15 +219,24 @@ TEST(ConvGru, InferenceReusesTheConcatenationWithTheSameResult) {
       return torch::randn({2, channels, 5, 7}).contiguous(format);
     };
     const torch::Tensor h = input(8);
-    const GruContext context{input(8), input(8), input(8)};
     const std::vector<torch::Tensor> inputs{input(5), input(7)};
-    const torch::Tensor reference = gru->forward(h, context, inputs);  // gradients on
-    torch::NoGradGuard no_grad;
-    const torch::Tensor h_before = h.clone();
-    const torch::Tensor got = gru->forward(h, context, inputs);
-    EXPECT_LT((got - reference).abs().max().item<double>(), 1e-6);
-    EXPECT_TRUE(torch::equal(h, h_before));  // the caller's state is not written over
-    EXPECT_GT((reference - h).abs().max().item<double>(), 1e-2);
+    // Apart, and as chunks of one tensor (the network's cz, cr, cq): inference adds cz and cr
+    // to its stacked z and r convolution as one view of the chunks, or concatenates them.
+    const std::vector<torch::Tensor> chunks = input(24).chunk(3, 1);
+    for (const GruContext& context : {GruContext{input(8), input(8), input(8)},
+                                      GruContext{chunks[0], chunks[1], chunks[2]}}) {
+      torch::Tensor reference;
+      {
+        torch::AutoGradMode gradients(true);  // the training formulation
+        reference = gru->forward(h, context, inputs);
+      }
+      torch::NoGradGuard no_grad;
+      const torch::Tensor h_before = h.clone();
+      const torch::Tensor got = gru->forward(h, context, inputs);
+      EXPECT_LT((got - reference).abs().max().item<double>(), 1e-6);
+      EXPECT_TRUE(torch::equal(h, h_before));  // the caller's state is not written over
+      EXPECT_GT((reference - h).abs().max().item<double>(), 1e-2);
+    }
   }
 }
 

@@ -380,6 +380,27 @@ torch::IntArrayRef padding_of(const torch::nn::Conv2dImpl& layer) {
   return *padding;
 }
 
+// Under CPU autocast at inference, the weight and bias in the autocast type, converted once
+// (derived_weights) instead of by autocast on every call: the same bits, without re-reading and
+// re-writing every weight of every GRU iteration (~6 MB an iteration for the small preset, twice
+// that for the official one). Undefined where autocast would not convert them.
+ConvWeights in_autocast_type(const torch::Tensor& x, const torch::Tensor& weight,
+                             const torch::Tensor& bias) {
+  if (torch::GradMode::is_enabled() || !x.is_cpu() || !weight.is_cpu() ||
+      !at::autocast::is_cpu_enabled()) {
+    return {};
+  }
+  const torch::ScalarType type = at::autocast::get_autocast_cpu_dtype();
+  if (type == torch::kFloat32 || weight.scalar_type() != torch::kFloat32 ||
+      (bias.defined() && bias.scalar_type() != torch::kFloat32) ||
+      (x.scalar_type() != torch::kFloat32 && x.scalar_type() != type)) {
+    return {};
+  }
+  return derived_weights("autocast type", {weight, bias}, [&] {
+    return ConvWeights{weight.to(type), bias.defined() ? bias.to(type) : bias};
+  });
+}
+
 }  // namespace
 
 NoWinogradGuard::NoWinogradGuard() : previous_(winograd_enabled) { winograd_enabled = false; }
@@ -415,6 +436,13 @@ torch::Tensor conv2d(torch::nn::Conv2dImpl& layer, const torch::Tensor& x) {
     torch::Tensor out = winograd(x, layer.weight, layer.bias);
     if (out.defined()) return out;
   }
+  if (!padding.empty()) {
+    const ConvWeights converted = in_autocast_type(x, layer.weight, layer.bias);
+    if (converted.weight.defined()) {
+      return torch::conv2d(x, converted.weight, converted.bias, layer.options.stride(), padding,
+                           layer.options.dilation(), layer.options.groups());
+    }
+  }
   return layer.forward(x);
 }
 
@@ -424,6 +452,10 @@ torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const 
   if (may_apply(x, weight, stride, padding, dilation, groups)) {
     torch::Tensor out = winograd(x, weight, bias);
     if (out.defined()) return out;
+  }
+  const ConvWeights converted = in_autocast_type(x, weight, bias);
+  if (converted.weight.defined()) {
+    return torch::conv2d(x, converted.weight, converted.bias, stride, padding, dilation, groups);
   }
   return torch::conv2d(x, weight, bias, stride, padding, dilation, groups);
 }

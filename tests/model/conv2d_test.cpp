@@ -117,6 +117,35 @@ TEST(Conv2d, GradientsAutocastAndOtherShapesUseLibTorch) {
                                 kOnes, kOnes, 1));
 }
 
+// Under CPU autocast at inference the weights are converted to bf16 once, not on every call: the
+// same bits as autocast's own conversion, for a layer and for explicit (derived) weights, and a
+// changed weight is seen.
+TEST(Conv2d, AutocastTakesWeightsConvertedOnceWithTheSameResult) {
+  torch::manual_seed(8);
+  torch::nn::Conv2d layer(torch::nn::Conv2dOptions(16, 8, 3).padding(1));
+  const torch::Tensor x = torch::randn({1, 16, 12, 10});
+  // No gradient, so autocast's own cache of converted weights skips it.
+  const torch::Tensor derived = torch::randn({8, 16, 3, 3});
+  const torch::NoGradGuard no_grad;
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(torch::kBFloat16);
+  const torch::Tensor reference = layer->forward(x);
+  const torch::Tensor got = conv2d(*layer, x);
+  EXPECT_EQ(got.scalar_type(), torch::kBFloat16);
+  EXPECT_TRUE(torch::equal(got, reference));
+  EXPECT_TRUE(torch::equal(conv2d(x, derived, torch::Tensor(), kOnes, kOnes, kOnes, 1),
+                           torch::conv2d(x, derived, {}, 1, 1)));
+  layer->weight.mul_(2);
+  derived.mul_(2);
+  at::autocast::clear_cache();  // autocast's own cache of the layer's bf16 weight
+  EXPECT_TRUE(torch::equal(conv2d(*layer, x), layer->forward(x)));
+  EXPECT_FALSE(torch::equal(conv2d(*layer, x), reference));
+  EXPECT_TRUE(torch::equal(conv2d(x, derived, torch::Tensor(), kOnes, kOnes, kOnes, 1),
+                           torch::conv2d(x, derived, {}, 1, 1)));
+  at::autocast::set_cpu_enabled(false);
+  at::autocast::clear_cache();
+}
+
 // derive() runs once per change of its sources.
 TEST(DerivedWeights, MadeAgainOnlyWhenASourceChanges) {
   const torch::NoGradGuard no_grad;

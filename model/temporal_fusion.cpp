@@ -1,9 +1,6 @@
 #include "model/temporal_fusion.h"
 
-#include <ATen/Parallel.h>
-
 #include <algorithm>
-#include <limits>
 
 namespace tistsl::model {
 
@@ -11,53 +8,10 @@ namespace nn = torch::nn;
 
 namespace {
 
-// Channels handled together: one cache line of float32, and one vector of AVX-512.
-constexpr int64_t kChannelBlock = 16;
-
-// [1,C,H,W] channels-last CPU tensor of T -> rows {mean, max} over the pixels, [2,C] float32, in
-// one pass over x (ATen's mean and amax read it once each). Blocks of channels go to different
-// threads, so no partial results need combining; sums in double.
-template <typename T>
-torch::Tensor mean_and_max_channels_last(const torch::Tensor& x) {
-  const int64_t channels = x.size(1), pixels = x.size(2) * x.size(3);
-  const T* data = x.data_ptr<T>();
-  torch::Tensor out = torch::empty({2, channels}, torch::kFloat32);
-  float* mean = out.data_ptr<float>();
-  float* maximum = mean + channels;
-  const int64_t blocks = (channels + kChannelBlock - 1) / kChannelBlock;
-  at::parallel_for(0, blocks, 1, [&](int64_t first, int64_t last) {
-    for (int64_t block = first; block < last; ++block) {
-      const int64_t c0 = block * kChannelBlock, n = std::min(kChannelBlock, channels - c0);
-      double sum[kChannelBlock] = {};
-      float top[kChannelBlock];
-      std::fill(top, top + kChannelBlock, -std::numeric_limits<float>::infinity());
-      for (int64_t p = 0; p < pixels; ++p) {
-        const T* row = data + p * channels + c0;
-        for (int64_t c = 0; c < n; ++c) {
-          const float v = static_cast<float>(row[c]);
-          sum[c] += v;
-          top[c] = v > top[c] ? v : top[c];
-        }
-      }
-      for (int64_t c = 0; c < n; ++c) {
-        mean[c0 + c] = static_cast<float>(sum[c] / static_cast<double>(pixels));
-        maximum[c0 + c] = top[c];
-      }
-    }
-  });
-  return out;
-}
-
-// {mean, max} over the pixels of one sample [1,C,H,W], as [2,C] in x's type.
+// {mean, max} over the pixels of one sample [1,C,H,W], as the rows of [2,C]. (One pass over x
+// for both, written without the vector units ATen dispatches to, took twice as long.)
 torch::Tensor mean_and_max(const torch::Tensor& x) {
-  const bool one_pass = x.is_cpu() && x.size(0) == 1 &&
-                        x.is_contiguous(torch::MemoryFormat::ChannelsLast) &&
-                        (x.scalar_type() == torch::kFloat32 || x.scalar_type() == torch::kBFloat16);
-  if (!one_pass) return torch::stack({x.mean({0, 2, 3}), x.amax({0, 2, 3})});
-  const torch::Tensor pooled = x.scalar_type() == torch::kFloat32
-                                   ? mean_and_max_channels_last<float>(x)
-                                   : mean_and_max_channels_last<c10::BFloat16>(x);
-  return pooled.to(x.scalar_type());
+  return torch::stack({x.mean({0, 2, 3}), x.amax({0, 2, 3})});
 }
 
 }  // namespace
@@ -106,7 +60,7 @@ torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& h, const torch::T
   }
   // Pooling the concatenation pools each half; conv_f(x * g) = (W diag(g)) x. The MLP takes the
   // average and the maximum as two rows of one matrix product per layer, instead of four
-  // convolutions of one pixel.
+  // convolutions of one pixel (8 against 16 us a gate).
   const torch::Tensor pooled = torch::cat({mean_and_max(h), mean_and_max(h_other)}, 1);  // [2,2C]
   const auto dense = [](const nn::Conv2d& fc) { return fc->weight.flatten(1).t(); };
   const torch::Tensor hidden = torch::addmm(cam->fc1->bias, pooled, dense(cam->fc1)).relu_();

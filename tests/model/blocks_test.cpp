@@ -171,8 +171,8 @@ TEST(TemporalFusion, IdentityAtInitialisation) {
   EXPECT_TRUE(torch::equal(fusion->forward(h, other), h));
 }
 
-// Inference folds the gate into conv_f; in channels-last it pools each state in one pass, in
-// blocks of 16 channels (24: a partial block).
+// Inference folds the gate into conv_f and runs the gate's MLP as matrix products, in both
+// layouts.
 TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
   torch::manual_seed(11);
   TemporalFusion fusion(24, 4);

@@ -431,19 +431,9 @@ int64_t winograd_band_rows(const torch::Tensor& x, const torch::Tensor& weight) 
 
 torch::Tensor conv2d(torch::nn::Conv2dImpl& layer, const torch::Tensor& x) {
   const torch::IntArrayRef padding = padding_of(layer);
-  if (!padding.empty() && may_apply(x, layer.weight, layer.options.stride(), padding,
-                                    layer.options.dilation(), layer.options.groups())) {
-    torch::Tensor out = winograd(x, layer.weight, layer.bias);
-    if (out.defined()) return out;
-  }
-  if (!padding.empty()) {
-    const ConvWeights converted = in_autocast_type(x, layer.weight, layer.bias);
-    if (converted.weight.defined()) {
-      return torch::conv2d(x, converted.weight, converted.bias, layer.options.stride(), padding,
-                           layer.options.dilation(), layer.options.groups());
-    }
-  }
-  return layer.forward(x);
+  if (padding.empty()) return layer.forward(x);  // another padding mode: the layer's own
+  return conv2d(x, layer.weight, layer.bias, layer.options.stride(), padding,
+                layer.options.dilation(), layer.options.groups());
 }
 
 torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias,

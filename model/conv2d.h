@@ -68,7 +68,7 @@ class NoWinogradGuard {
 };
 
 // The output rows per band of conv2d's Winograd path for a 3x3, stride-1, padding-1 convolution:
-// the height where the whole image fits in 64 MiB of extra memory (blocked copies, scratchpad),
+// the height where the whole image fits in 32 MiB of extra memory (blocked copies, scratchpad),
 // fewer where it does not (bands with one halo row on each inner side), 0 where the Winograd
 // kernels do not apply.
 int64_t winograd_band_rows(const torch::Tensor& x, const torch::Tensor& weight);

@@ -25,16 +25,20 @@ ChannelAttentionImpl::ChannelAttentionImpl(int64_t channels, int64_t reduction) 
   fc2->bias.zero_();
 }
 
-torch::Tensor ChannelAttentionImpl::gate(const torch::Tensor& average,
-                                         const torch::Tensor& maximum) {
-  const auto mlp = [this](const torch::Tensor& pooled) {
-    return fc2->forward(fc1->forward(pooled).relu_());
-  };
-  return torch::sigmoid(mlp(average) + mlp(maximum));
+torch::Tensor ChannelAttentionImpl::gate(const torch::Tensor& pooled) {
+  const auto dense = [](const nn::Conv2d& fc) { return fc->weight.flatten(1).t(); };
+  const torch::Tensor hidden = torch::addmm(fc1->bias, pooled, dense(fc1)).relu_();
+  const torch::Tensor logits = torch::addmm(fc2->bias, hidden, dense(fc2));
+  return torch::sigmoid(logits[0] + logits[1]);
 }
 
 torch::Tensor ChannelAttentionImpl::forward(const torch::Tensor& x) {
-  return x * gate(x.mean({2, 3}, /*keepdim=*/true), x.amax({2, 3}, /*keepdim=*/true));
+  const auto mlp = [this](const torch::Tensor& pooled) {
+    return fc2->forward(fc1->forward(pooled).relu_());
+  };
+  const torch::Tensor average = x.mean({2, 3}, /*keepdim=*/true);
+  const torch::Tensor maximum = x.amax({2, 3}, /*keepdim=*/true);
+  return x * torch::sigmoid(mlp(average) + mlp(maximum));
 }
 
 TemporalFusionImpl::TemporalFusionImpl(int64_t channels, int64_t reduction) : channels_(channels) {
@@ -58,14 +62,9 @@ torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& h, const torch::T
   if (torch::GradMode::is_enabled() || h.size(0) != 1) {
     return conv_f->forward(cam->forward(torch::cat({h, h_other}, 1)));
   }
-  // Pooling the concatenation pools each half; conv_f(x * g) = (W diag(g)) x. The MLP takes the
-  // average and the maximum as two rows of one matrix product per layer, instead of four
-  // convolutions of one pixel (8 against 16 us a gate).
+  // Pooling the concatenation pools each half; conv_f(x * g) = (W diag(g)) x.
   const torch::Tensor pooled = torch::cat({mean_and_max(h), mean_and_max(h_other)}, 1);  // [2,2C]
-  const auto dense = [](const nn::Conv2d& fc) { return fc->weight.flatten(1).t(); };
-  const torch::Tensor hidden = torch::addmm(cam->fc1->bias, pooled, dense(cam->fc1)).relu_();
-  const torch::Tensor logits = torch::addmm(cam->fc2->bias, hidden, dense(cam->fc2));
-  const torch::Tensor gate = torch::sigmoid(logits[0] + logits[1]).view({1, -1, 1, 1});
+  const torch::Tensor gate = cam->gate(pooled).view({1, -1, 1, 1});
   const torch::Tensor weight = conv_f->weight * gate.to(conv_f->weight.scalar_type());
   const std::vector<torch::Tensor> halves = weight.split(channels_, 1);
   return torch::conv2d(h, halves[0].contiguous(h.suggest_memory_format()), conv_f->bias)

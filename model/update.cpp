@@ -113,10 +113,12 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
   for (const torch::Tensor& input : inputs) parts.push_back(input.to(type));
   const torch::Tensor hx = torch::cat(parts, 1);
   const bool training = torch::GradMode::is_enabled();
-  torch::Tensor z, r;
+  torch::Tensor z, r, rhx;
   if (training) {
     z = conv2d(*convz, hx).add_(context[0]).sigmoid_();
     r = conv2d(*convr, hx).add_(context[1]).sigmoid_();
+    parts[0] = (r * h).to(type);
+    rhx = torch::cat(parts, 1);
   } else {
     // Inference: z and r from one convolution with both weights, one pass over hx for twice the
     // outputs (the narrow GRUs of the small preset run at a lower rate per output), and one add
@@ -132,15 +134,9 @@ torch::Tensor ConvGRUImpl::forward(const torch::Tensor& h, const GruContext& con
                                     .sigmoid_();
     z = gates.narrow(1, 0, h.size(1));
     r = gates.narrow(1, h.size(1), h.size(1));
-  }
-  torch::Tensor rhx;
-  if (training) {
-    parts[0] = (r * h).to(type);
-    rhx = torch::cat(parts, 1);
-  } else {
-    // Inference: hx is done with, and only its state channels change, so r h is written over
-    // them instead of concatenating all the inputs again. The same numbers where the state is
-    // already in the convolution type (float32, or bf16 video and IP states).
+    // hx is done with, and only its state channels change, so r h is written over them instead
+    // of concatenating all the inputs again. The same numbers where the state is already in the
+    // convolution type (float32, or bf16 video and IP states).
     rhx = hx;
     rhx.narrow(1, 0, h.size(1)).mul_(r);
   }

@@ -16,27 +16,61 @@ torch::Tensor instance_norm(const torch::Tensor& x) {
                               /*eps=*/1e-5, /*cudnn_enabled=*/false);
 }
 
+namespace {
+
+// Whether bn(conv(x)) may run as one convolution with bn folded in: inference with the running
+// statistics and the affine parameters.
+template <typename BatchNorm>
+bool folds(const BatchNorm& bn) {
+  return !torch::GradMode::is_enabled() && !bn.is_training() && bn.options.track_running_stats() &&
+         bn.options.affine();
+}
+
+// bn(y) = y * scale + shift per channel; a convolution bias b adds b * scale to the shift.
+template <typename BatchNorm>
+ConvWeights scale_and_shift(const BatchNorm& bn, const torch::Tensor& conv_bias) {
+  const torch::Tensor scale = bn.weight * torch::rsqrt(bn.running_var + bn.options.eps());
+  torch::Tensor shift = bn.bias - bn.running_mean * scale;
+  if (conv_bias.defined()) shift = shift + conv_bias * scale;
+  return ConvWeights{scale, shift};
+}
+
+// The sources a folded weight is derived from: it is derived again when one of them changes.
+template <typename Conv, typename BatchNorm>
+std::vector<torch::Tensor> fold_sources(const Conv& conv, const BatchNorm& bn) {
+  return {conv.weight, conv.bias, bn.weight, bn.bias, bn.running_mean, bn.running_var};
+}
+
+}  // namespace
+
 torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
                               const torch::Tensor& x) {
   const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&conv.options.padding());
   const bool zero_padded = c10::get_if<torch::enumtype::kZeros>(&conv.options.padding_mode());
-  if (torch::GradMode::is_enabled() || bn.is_training() || padding == nullptr || !zero_padded ||
-      !bn.options.track_running_stats() || !bn.options.affine()) {
-    return bn.forward(conv.forward(x));
-  }
-  const ConvWeights folded = derived_weights(
-      "batch norm folded", {conv.weight, conv.bias, bn.weight, bn.bias, bn.running_mean,
-                            bn.running_var},
-      [&] {
-        const torch::Tensor scale = bn.weight * torch::rsqrt(bn.running_var + bn.options.eps());
-        torch::Tensor shift = bn.bias - bn.running_mean * scale;
-        if (conv.bias.defined()) shift = shift + conv.bias * scale;
-        return ConvWeights{(conv.weight * scale.view({-1, 1, 1, 1}))
-                               .contiguous(conv.weight.suggest_memory_format()),
-                           shift};
-      });
+  if (!folds(bn) || padding == nullptr || !zero_padded) return bn.forward(conv.forward(x));
+  const ConvWeights folded = derived_weights("batch norm folded", fold_sources(conv, bn), [&] {
+    const ConvWeights affine = scale_and_shift(bn, conv.bias);
+    return ConvWeights{(conv.weight * affine.weight.view({-1, 1, 1, 1}))
+                           .contiguous(conv.weight.suggest_memory_format()),
+                       affine.bias};
+  });
   return conv2d(x, folded.weight, folded.bias, conv.options.stride(), *padding,
                 conv.options.dilation(), conv.options.groups());
+}
+
+torch::Tensor transposed_batch_norm(nn::ConvTranspose2dImpl& conv, nn::BatchNorm2dImpl& bn,
+                                    const torch::Tensor& x) {
+  if (!folds(bn) || !runs_as_phases(conv, x)) return bn.forward(transposed_forward(conv, x));
+  const torch::MemoryFormat format = x.suggest_memory_format();
+  const char* purpose = format == torch::MemoryFormat::ChannelsLast
+                            ? "phases, batch norm folded, channels last"
+                            : "phases, batch norm folded";
+  return phased_forward(x, derived_weights(purpose, fold_sources(conv, bn), [&] {
+                          const ConvWeights affine = scale_and_shift(bn, conv.bias);
+                          // The transposed weight [I,O,4,4] holds output channels on axis 1.
+                          return phased_weights(conv.weight * affine.weight.view({1, -1, 1, 1}),
+                                                affine.bias, format);
+                        }));
 }
 
 BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : relu_(relu) {
@@ -57,11 +91,10 @@ BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : r
 
 torch::Tensor BasicConv2dImpl::forward(const torch::Tensor& x) {
   torch::Tensor y;
-  if (conv && bn) {
-    y = conv_batch_norm(*conv, *bn, x);
+  if (bn) {
+    y = conv ? conv_batch_norm(*conv, *bn, x) : transposed_batch_norm(*conv_t, *bn, x);
   } else {
-    y = conv ? conv2d(*conv, x) : transposed_forward(*conv_t, x);
-    y = bn ? bn->forward(y) : instance_norm(y);
+    y = instance_norm(conv ? conv2d(*conv, x) : transposed_forward(*conv_t, x));
   }
   return relu_ ? basic_leaky_relu_(y) : y;
 }
@@ -86,11 +119,28 @@ BasicConv3dImpl::BasicConv3dImpl(const ConvSpec& spec, bool use_bn, bool relu)
 }
 
 torch::Tensor BasicConv3dImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = conv ? conv3d(x, conv->weight, {}, stride_, padding_)
-                         : conv_transpose3d_k4s2p1(x, conv_t->weight);
-  if (use_bn_) {
-    y = cross_rank_sum && bn->is_training() ? synchronized_batch_norm3d(y, *bn, cross_rank_sum)
-                                            : bn->forward(y);
+  torch::Tensor y;
+  if (use_bn_ && folds(*bn)) {
+    // Inference: the normalisation folded into the convolution, as conv_batch_norm does in 2D.
+    const ConvWeights folded = derived_weights(
+        conv ? "3d batch norm folded" : "3d transposed batch norm folded",
+        conv ? fold_sources(*conv, *bn) : fold_sources(*conv_t, *bn), [&] {
+          const ConvWeights affine = scale_and_shift(*bn, {});
+          // Output channels: axis 0 of a direct weight [O,I,k,k,k], axis 1 of a transposed one.
+          const torch::Tensor scale =
+              conv ? affine.weight.view({-1, 1, 1, 1, 1}) : affine.weight.view({1, -1, 1, 1, 1});
+          return ConvWeights{((conv ? conv->weight : conv_t->weight) * scale).contiguous(),
+                             affine.bias};
+        });
+    y = conv ? conv3d(x, folded.weight, folded.bias, stride_, padding_)
+             : conv_transpose3d_k4s2p1(x, folded.weight, folded.bias);
+  } else {
+    y = conv ? conv3d(x, conv->weight, {}, stride_, padding_)
+             : conv_transpose3d_k4s2p1(x, conv_t->weight);
+    if (use_bn_) {
+      y = cross_rank_sum && bn->is_training() ? synchronized_batch_norm3d(y, *bn, cross_rank_sum)
+                                              : bn->forward(y);
+    }
   }
   return relu_ ? basic_leaky_relu_(y) : y;
 }

@@ -106,6 +106,11 @@ TORCH_MODULE(ResidualBlock);
 torch::Tensor conv_batch_norm(torch::nn::Conv2dImpl& conv, torch::nn::BatchNorm2dImpl& bn,
                               const torch::Tensor& x);
 
+// bn(conv_t(x)) for a 4x4, stride-2 transposed convolution, folded the same way at inference into
+// the direct convolution that transposed_forward runs.
+torch::Tensor transposed_batch_norm(torch::nn::ConvTranspose2dImpl& conv,
+                                    torch::nn::BatchNorm2dImpl& bn, const torch::Tensor& x);
+
 // LeakyReLU with the official default slope, in place on a fresh activation.
 torch::Tensor basic_leaky_relu_(torch::Tensor x);
 // Instance norm without affine parameters or running statistics (PyTorch's InstanceNorm2d default).

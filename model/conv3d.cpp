@@ -66,7 +66,8 @@ torch::Tensor phase_weight(const torch::Tensor& weight, int64_t a, int64_t b, in
 
 }  // namespace
 
-torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight) {
+torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
+                                      const torch::Tensor& bias) {
   TORCH_CHECK(
       weight.dim() == 5 && weight.size(2) == 4 && weight.size(3) == 4 && weight.size(4) == 4,
       "conv_transpose3d_k4s2p1 needs a 4x4x4 kernel, got ", weight.sizes());
@@ -74,9 +75,9 @@ torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::T
       input.scalar_type() == at::autocast::get_autocast_cpu_dtype()) {
     // CPU autocast runs conv_transpose3d in float32 (LibTorch 1.13's policy), there on its slow
     // path (~60 GFLOP/s): the same float32 result through the phases on oneDNN.
-    return conv_transpose3d_k4s2p1(input.to(torch::kFloat32), weight);
+    return conv_transpose3d_k4s2p1(input.to(torch::kFloat32), weight, bias);
   }
-  if (!uses_onednn(input)) return torch::conv_transpose3d(input, weight, {}, 2, 1);
+  if (!uses_onednn(input)) return torch::conv_transpose3d(input, weight, bias, 2, 1);
   const int64_t b = input.size(0), d = input.size(2), h = input.size(3), w = input.size(4);
   const torch::Tensor padded = F::pad(input, F::PadFuncOptions({1, 1, 1, 1, 1, 1}));
   std::vector<torch::Tensor> phases;
@@ -86,7 +87,8 @@ torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::T
         // Phase (a,p,q) reads padded positions [a, a+n] along each axis.
         const torch::Tensor window = padded.index(
             {Slice(), Slice(), Slice(a, a + d + 1), Slice(p, p + h + 1), Slice(q, q + w + 1)});
-        phases.push_back(conv3d(window, phase_weight(weight, a, p, q), {}, 1, 0));
+        // Each output voxel lies in exactly one phase: each phase adds the bias.
+        phases.push_back(conv3d(window, phase_weight(weight, a, p, q), bias, 1, 0));
       }
     }
   }

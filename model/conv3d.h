@@ -11,11 +11,12 @@ namespace tistsl::model {
 torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
                      const torch::Tensor& bias, int64_t stride, int64_t padding);
 
-// Same result as torch::conv_transpose3d(input, weight, {}, 2, 1) with a 4x4x4 kernel, the only
+// Same result as torch::conv_transpose3d(input, weight, bias, 2, 1) with a 4x4x4 kernel, the only
 // transposed 3D convolution IGEV uses: computed as 8 stride-1 convolutions with 2x2x2 kernels,
 // one per output phase, interleaved (no zero insertion, no wasted arithmetic).
-// input [B,I,D,H,W], weight [I,O,4,4,4] -> [B,O,2D,2H,2W]
-torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight);
+// input [B,I,D,H,W], weight [I,O,4,4,4], bias [O] or undefined -> [B,O,2D,2H,2W]
+torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
+                                      const torch::Tensor& bias = {});
 
 // conv3d(input, weight, {}, 1, 1) for a [1,C,3,3,3] weight, squeezed to [B,D,H,W], in at least
 // float32, for inference only (the IGEV classifier). oneDNN writes a one-output 3D convolution

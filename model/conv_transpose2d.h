@@ -7,6 +7,8 @@
 
 #include <torch/torch.h>
 
+#include "model/conv2d.h"
+
 namespace tistsl::model {
 
 // The name under which conv_transpose2d_k4s2p1 records itself (ATen's RecordFunction): its
@@ -18,6 +20,15 @@ inline constexpr char kPhasedTransposeScope[] = "tistsl::conv_transpose2d_k4s2p1
 // input [B,I,H,W], weight [I,O,4,4], bias [O] or undefined -> [B,O,2H,2W].
 torch::Tensor conv_transpose2d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
                                       const torch::Tensor& bias);
+
+// The direct convolution's [4O,I,3,3] weight in `format` (and [4O] bias) of a [I,O,4,4] weight,
+// and the forward that runs it: conv_transpose2d_k4s2p1 is the two in a row.
+ConvWeights phased_weights(const torch::Tensor& weight, const torch::Tensor& bias,
+                           torch::MemoryFormat format);
+torch::Tensor phased_forward(const torch::Tensor& input, const ConvWeights& phased);
+
+// Whether transposed_forward takes the phases for this layer and input.
+bool runs_as_phases(const torch::nn::ConvTranspose2dImpl& layer, const torch::Tensor& input);
 
 // A layer's forward through conv_transpose2d_k4s2p1 where that is faster and no gradient is
 // needed (the CPU, inference), its own forward elsewhere (training keeps the official operator).

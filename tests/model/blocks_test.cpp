@@ -4,6 +4,7 @@
 
 #include <iostream>
 
+#include "model/blocks.h"
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
 #include "model/cost_volume.h"
@@ -119,6 +120,62 @@ TEST(ConvTranspose2d, PhasesAsOneConvolutionMatchLibTorch) {
       ASSERT_EQ(got.sizes(), expected.sizes());
       EXPECT_LT((got - expected).abs().max().item<double>(), 1e-4);
     }
+  }
+}
+
+// Eval-mode batch norms with statistics and affine parameters away from the identity, so that a
+// fold that dropped or misplaced any of them shows.
+template <typename Module>
+void randomise_batch_norms(Module& module) {
+  torch::NoGradGuard no_grad;
+  for (auto& parameter : module->parameters()) parameter.normal_(0.0, 0.5);
+  for (auto& buffer : module->named_buffers()) {
+    if (buffer.key().find("running_mean") != std::string::npos) buffer.value().normal_(0.0, 0.5);
+    if (buffer.key().find("running_var") != std::string::npos) buffer.value().uniform_(0.5, 2.0);
+  }
+  module->eval();
+}
+
+// At inference the batch norm after a transposed or a 3D convolution is folded into it (the
+// transposed one into its phased direct weight); with gradients the layers run as they are.
+TEST(BasicConv, InferenceFoldsBatchNormWithTheSameResult) {
+  torch::manual_seed(8);
+  BasicConv2d transposed(ConvSpec{6, 5, 4, 2, 1, /*deconv=*/true}, Norm::kBatch);
+  BasicConv3d direct3d(ConvSpec{4, 6, 3, 1, 1}, /*use_bn=*/true);
+  BasicConv3d transposed3d(ConvSpec{6, 4, 4, 2, 1, /*deconv=*/true}, /*use_bn=*/true);
+  randomise_batch_norms(transposed);
+  randomise_batch_norms(direct3d);
+  randomise_batch_norms(transposed3d);
+  const auto check = [](auto& module, const torch::Tensor& input) {
+    torch::Tensor reference;
+    {
+      torch::AutoGradMode gradients(true);  // the unfolded layers
+      reference = module->forward(input);
+    }
+    torch::NoGradGuard no_grad;
+    const torch::Tensor got = module->forward(input);
+    ASSERT_EQ(got.sizes(), reference.sizes());
+    EXPECT_LT((got - reference).abs().max().item<double>(), 1e-4);
+    EXPECT_GT(reference.abs().max().item<double>(), 1.0);
+  };
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    check(transposed, torch::randn({2, 6, 7, 9}).contiguous(format));
+  }
+  check(direct3d, torch::randn({1, 4, 5, 6, 7}));
+  check(transposed3d, torch::randn({1, 6, 3, 4, 5}));
+}
+
+// The phased weight is derived once per layer and again after the weight changes.
+TEST(ConvTranspose2d, LayerSeesItsWeightChange) {
+  torch::manual_seed(9);
+  torch::nn::ConvTranspose2d layer(torch::nn::ConvTranspose2dOptions(6, 5, 4).stride(2).padding(1));
+  const torch::Tensor input = torch::randn({1, 6, 5, 7});
+  torch::NoGradGuard no_grad;
+  for (int round = 0; round < 2; ++round) {
+    const torch::Tensor expected =
+        torch::conv_transpose2d(input, layer->weight, layer->bias, 2, 1);
+    EXPECT_LT((transposed_forward(*layer, input) - expected).abs().max().item<double>(), 1e-4);
+    layer->weight.mul_(-2.0);
   }
 }
 

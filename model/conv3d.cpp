@@ -3,12 +3,11 @@
 #include <ATen/ops/mkldnn_convolution.h>
 #include <c10/core/impl/LocalDispatchKeySet.h>
 
+#include "model/conv2d.h"
 #include "model/precision.h"
 
 namespace tistsl::model {
 
-namespace F = torch::nn::functional;
-using torch::indexing::Slice;
 
 bool uses_onednn(const torch::Tensor& input) {
   return input.device().is_cpu() && input.scalar_type() == torch::kFloat32 &&
@@ -79,20 +78,44 @@ torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::T
   }
   if (!uses_onednn(input)) return torch::conv_transpose3d(input, weight, bias, 2, 1);
   const int64_t b = input.size(0), d = input.size(2), h = input.size(3), w = input.size(4);
-  const torch::Tensor padded = F::pad(input, F::PadFuncOptions({1, 1, 1, 1, 1, 1}));
+  const int64_t out = weight.size(1);
+  // The eight phases as the output channels of one 2x2x2 convolution with padding 1: output
+  // position m along an axis reads input positions m - 1 and m, so phase a takes positions
+  // a .. a + n - 1. One convolution with 8 O outputs ran the 1/4 hourglass's layer at ~3x the
+  // rate of eight with O, and reads the input in place of eight padded windows.
+  const auto all_phases = [&] {
+    std::vector<torch::Tensor> weights;
+    for (int64_t a = 0; a < 2; ++a) {
+      for (int64_t p = 0; p < 2; ++p) {
+        for (int64_t q = 0; q < 2; ++q) weights.push_back(phase_weight(weight, a, p, q));
+      }
+    }
+    return ConvWeights{torch::cat(weights, 0), bias.defined() ? bias.repeat({8}) : bias};
+  };
+  const ConvWeights phased = torch::GradMode::is_enabled()
+                                 ? all_phases()
+                                 : derived_weights("3d phases", {weight, bias}, all_phases);
+  const torch::Tensor y = conv3d(input, phased.weight, phased.bias, 1, 1);  // [B,8O,D+1,H+1,W+1]
   std::vector<torch::Tensor> phases;
   for (int64_t a = 0; a < 2; ++a) {
     for (int64_t p = 0; p < 2; ++p) {
       for (int64_t q = 0; q < 2; ++q) {
-        // Phase (a,p,q) reads padded positions [a, a+n] along each axis.
-        const torch::Tensor window = padded.index(
-            {Slice(), Slice(), Slice(a, a + d + 1), Slice(p, p + h + 1), Slice(q, q + w + 1)});
-        // Each output voxel lies in exactly one phase: each phase adds the bias.
-        phases.push_back(conv3d(window, phase_weight(weight, a, p, q), bias, 1, 0));
+        phases.push_back(y.narrow(1, (a * 4 + p * 2 + q) * out, out)
+                             .narrow(2, a, d)
+                             .narrow(3, p, h)
+                             .narrow(4, q, w));
       }
     }
   }
-  const int64_t out = weight.size(1);
+  if (!torch::GradMode::is_enabled()) {
+    // Each phase written into its strided view of the output: one pass, not a stack and a copy.
+    torch::Tensor result = torch::empty({b, out, 2 * d, 2 * h, 2 * w}, y.options());
+    const torch::Tensor grid = result.view({b, out, d, 2, h, 2, w, 2});
+    for (int64_t phase = 0; phase < 8; ++phase) {
+      grid.select(7, phase % 2).select(5, phase / 2 % 2).select(3, phase / 4).copy_(phases[phase]);
+    }
+    return result;
+  }
   // [2*2*2*B, O, D, H, W] -> [2,2,2,B,O,D,H,W] -> [B,O,D,2,H,2,W,2] -> [B,O,2D,2H,2W]
   return torch::stack(phases, 0)
       .view({2, 2, 2, b, out, d, h, w})

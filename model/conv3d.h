@@ -11,9 +11,11 @@ namespace tistsl::model {
 torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
                      const torch::Tensor& bias, int64_t stride, int64_t padding);
 
-// Same result as torch::conv_transpose3d(input, weight, bias, 2, 1) with a 4x4x4 kernel, the only
-// transposed 3D convolution IGEV uses: computed as 8 stride-1 convolutions with 2x2x2 kernels,
-// one per output phase, interleaved (no zero insertion, no wasted arithmetic).
+// Same result as torch::conv_transpose3d(input, weight, bias, 2, 1) with a 4x4x4 kernel, the
+// only transposed 3D convolution IGEV uses: computed as one stride-1 convolution with 2x2x2
+// kernels whose outputs are the 8 output phases, interleaved (no zero insertion; each phase
+// computes one extra position per axis, ~10% more arithmetic at the hourglass's sizes). At
+// inference the phase weights are derived once.
 // input [B,I,D,H,W], weight [I,O,4,4,4], bias [O] or undefined -> [B,O,2D,2H,2W]
 torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::Tensor& weight,
                                       const torch::Tensor& bias = {});

@@ -195,12 +195,31 @@ TEST(Conv3d, OneOutputDepthTapsMatchTheConvolution) {
   }
 }
 
-TEST(ConvTranspose3d, PhasesMatchLibTorchAlsoUnderBf16Autocast) {
+TEST(ConvTranspose3d, PhasesMatchLibTorchWithGradientsAndUnderBf16Autocast) {
   torch::manual_seed(7);
   const torch::Tensor weight = torch::randn({6, 4, 4, 4, 4});
   const torch::Tensor input = torch::randn({1, 6, 3, 5, 4});
   const torch::Tensor expected = torch::conv_transpose3d(input, weight, {}, 2, 1);
   EXPECT_LT((conv_transpose3d_k4s2p1(input, weight) - expected).abs().max().item<double>(), 1e-4);
+  // With a bias, gradients (the phases stacked) and without (written into the output's views).
+  const torch::Tensor bias = torch::randn({4});
+  const torch::Tensor with_bias = torch::conv_transpose3d(input, weight, bias, 2, 1);
+  {
+    torch::NoGradGuard no_grad;
+    EXPECT_LT((conv_transpose3d_k4s2p1(input, weight, bias) - with_bias).abs().max().item<double>(),
+              1e-4);
+  }
+  const torch::Tensor leaf = input.clone().requires_grad_(true);
+  const torch::Tensor weight_leaf = weight.clone().requires_grad_(true);
+  const torch::Tensor upstream = torch::randn_like(expected);
+  (conv_transpose3d_k4s2p1(leaf, weight_leaf, bias) * upstream).sum().backward();
+  const torch::Tensor reference_leaf = input.clone().requires_grad_(true);
+  const torch::Tensor reference_weight = weight.clone().requires_grad_(true);
+  (torch::conv_transpose3d(reference_leaf, reference_weight, bias, 2, 1) * upstream)
+      .sum()
+      .backward();
+  EXPECT_LT((leaf.grad() - reference_leaf.grad()).abs().max().item<double>(), 1e-3);
+  EXPECT_LT((weight_leaf.grad() - reference_weight.grad()).abs().max().item<double>(), 1e-3);
   // Under CPU bf16 autocast a bf16 input takes LibTorch's float32 policy, through the phases.
   const bool was_enabled = at::autocast::is_cpu_enabled();
   const at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();

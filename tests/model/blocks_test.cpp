@@ -268,6 +268,48 @@ TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
     EXPECT_LT((fusion->forward(h, other) - reference).abs().max().item<double>(), 1e-5);
     EXPECT_GT((reference - h).abs().max().item<double>(), 1e-2);
   }
+  // Under CPU bf16 autocast the folded weights come in bf16, as autocast would cast them.
+  const bool was_enabled = at::autocast::is_cpu_enabled();
+  const at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(torch::kBFloat16);
+  const auto channels_last = torch::MemoryFormat::ChannelsLast;
+  const torch::Tensor h = (torch::randn({1, 24, 6, 10}) + 0.5).to(torch::kBFloat16);
+  const torch::Tensor other = (torch::randn({1, 24, 6, 10}) - 0.5).to(torch::kBFloat16);
+  torch::Tensor reference;
+  {
+    torch::AutoGradMode gradients(true);
+    reference = fusion->forward(h.contiguous(channels_last), other.contiguous(channels_last));
+  }
+  torch::Tensor got;
+  {
+    torch::NoGradGuard no_grad;
+    got = fusion->forward(h.contiguous(channels_last), other.contiguous(channels_last));
+  }
+  at::autocast::set_cpu_enabled(was_enabled);
+  at::autocast::set_autocast_cpu_dtype(was_type);
+  EXPECT_EQ(got.scalar_type(), reference.scalar_type());
+  EXPECT_LT((got.to(torch::kFloat) - reference.to(torch::kFloat)).abs().max().item<double>(),
+            0.02 * reference.to(torch::kFloat).abs().max().item<double>());
+}
+
+// The folded fusion in float64 (the data-parallel equivalence tests run the model so).
+TEST(TemporalFusion, FoldedInferenceInDouble) {
+  torch::manual_seed(12);
+  TemporalFusion fusion(16, 4);
+  fusion->to(torch::kDouble);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& parameter : fusion->parameters()) parameter.normal_(0.0, 0.3);
+  }
+  const auto options = torch::TensorOptions().dtype(torch::kDouble);
+  const torch::Tensor h = torch::randn({1, 16, 5, 7}, options);
+  const torch::Tensor other = torch::randn({1, 16, 5, 7}, options);
+  const torch::Tensor reference = fusion->forward(h, other);  // gradients on: the concatenation
+  torch::NoGradGuard no_grad;
+  const torch::Tensor got = fusion->forward(h, other);
+  EXPECT_EQ(got.scalar_type(), torch::kDouble);
+  EXPECT_LT((got - reference).abs().max().item<double>(), 1e-12);
 }
 
 TEST(DispHead, InferenceTapsMatchTheConvolution) {

@@ -61,16 +61,11 @@ torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
 torch::Tensor transposed_batch_norm(nn::ConvTranspose2dImpl& conv, nn::BatchNorm2dImpl& bn,
                                     const torch::Tensor& x) {
   if (!folds(bn) || !runs_as_phases(conv, x)) return bn.forward(transposed_forward(conv, x));
-  const torch::MemoryFormat format = x.suggest_memory_format();
-  const char* purpose = format == torch::MemoryFormat::ChannelsLast
-                            ? "phases, batch norm folded, channels last"
-                            : "phases, batch norm folded";
-  return phased_forward(x, derived_weights(purpose, fold_sources(conv, bn), [&] {
-                          const ConvWeights affine = scale_and_shift(bn, conv.bias);
-                          // The transposed weight [I,O,4,4] holds output channels on axis 1.
-                          return phased_weights(conv.weight * affine.weight.view({1, -1, 1, 1}),
-                                                affine.bias, format);
-                        }));
+  return cached_phased_forward(x, "phases, batch norm folded", fold_sources(conv, bn), [&] {
+    const ConvWeights affine = scale_and_shift(bn, conv.bias);
+    // The transposed weight [I,O,4,4] holds output channels on axis 1.
+    return ConvWeights{conv.weight * affine.weight.view({1, -1, 1, 1}), affine.bias};
+  });
 }
 
 BasicConv2dImpl::BasicConv2dImpl(const ConvSpec& spec, Norm norm, bool relu) : relu_(relu) {

@@ -8,7 +8,6 @@
 
 namespace tistsl::model {
 
-
 bool uses_onednn(const torch::Tensor& input) {
   return input.device().is_cpu() && input.scalar_type() == torch::kFloat32 &&
          at::globalContext().userEnabledMkldnn();

@@ -2,6 +2,8 @@
 
 #include <ATen/record_function.h>
 
+#include <string>
+
 #include "model/conv2d.h"
 
 namespace tistsl::model {
@@ -55,17 +57,26 @@ bool runs_as_phases(const torch::nn::ConvTranspose2dImpl& layer, const torch::Te
   return k4s2p1 && input.is_cpu() && !torch::GradMode::is_enabled();
 }
 
+torch::Tensor cached_phased_forward(const torch::Tensor& input, const char* purpose,
+                                    const std::vector<torch::Tensor>& sources,
+                                    const std::function<ConvWeights()>& transposed) {
+  const torch::MemoryFormat format = input.suggest_memory_format();
+  const std::string keyed =
+      std::string(purpose) + (format == torch::MemoryFormat::ChannelsLast ? ", channels last" : "");
+  return phased_forward(input, derived_weights(keyed.c_str(), sources, [&] {
+                          const ConvWeights direct = transposed();
+                          return phased_weights(direct.weight, direct.bias, format);
+                        }));
+}
+
 torch::Tensor transposed_forward(torch::nn::ConvTranspose2dImpl& layer,
                                  const torch::Tensor& input) {
   if (!runs_as_phases(layer, input)) return layer.forward(input);
   // The phased weight, derived once: rebuilding it per call took most of a small input's time
   // (1.8 ms of the feature decoder's [2,160,8,10] layer).
-  const torch::MemoryFormat format = input.suggest_memory_format();
-  return phased_forward(
-      input, derived_weights(format == torch::MemoryFormat::ChannelsLast ? "phases, channels last"
-                                                                          : "phases",
-                             {layer.weight, layer.bias},
-                             [&] { return phased_weights(layer.weight, layer.bias, format); }));
+  return cached_phased_forward(input, "phases", {layer.weight, layer.bias}, [&] {
+    return ConvWeights{layer.weight, layer.bias};
+  });
 }
 
 }  // namespace tistsl::model

@@ -27,6 +27,13 @@ ConvWeights phased_weights(const torch::Tensor& weight, const torch::Tensor& bia
                            torch::MemoryFormat format);
 torch::Tensor phased_forward(const torch::Tensor& input, const ConvWeights& phased);
 
+// phased_forward with the phased weight derived once per input layout from `sources`
+// (derived_weights): `transposed` gives the [I,O,4,4] weight and bias to phase, a layer's own or
+// with a batch norm folded in; `purpose` tells those apart.
+torch::Tensor cached_phased_forward(const torch::Tensor& input, const char* purpose,
+                                    const std::vector<torch::Tensor>& sources,
+                                    const std::function<ConvWeights()>& transposed);
+
 // Whether transposed_forward takes the phases for this layer and input.
 bool runs_as_phases(const torch::nn::ConvTranspose2dImpl& layer, const torch::Tensor& input);
 

@@ -4,6 +4,7 @@ add_library(tistsl_model
   blocks.cpp
   sync_batch_norm.cpp
   conv2d.cpp
+  direct_conv.cpp
   conv3d.cpp
   conv_transpose2d.cpp
   feature.cpp

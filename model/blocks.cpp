@@ -41,21 +41,38 @@ std::vector<torch::Tensor> fold_sources(const Conv& conv, const BatchNorm& bn) {
   return {conv.weight, conv.bias, bn.weight, bn.bias, bn.running_mean, bn.running_var};
 }
 
-}  // namespace
-
-torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
-                              const torch::Tensor& x) {
+torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn, const torch::Tensor& x,
+                              bool relu) {
   const auto* padding = c10::get_if<torch::ExpandingArray<2>>(&conv.options.padding());
   const bool zero_padded = c10::get_if<torch::enumtype::kZeros>(&conv.options.padding_mode());
-  if (!folds(bn) || padding == nullptr || !zero_padded) return bn.forward(conv.forward(x));
+  if (!folds(bn) || padding == nullptr || !zero_padded) {
+    torch::Tensor y = bn.forward(conv.forward(x));
+    return relu ? y.relu_() : y;
+  }
   const ConvWeights folded = derived_weights("batch norm folded", fold_sources(conv, bn), [&] {
     const ConvWeights affine = scale_and_shift(bn, conv.bias);
     return ConvWeights{(conv.weight * affine.weight.view({-1, 1, 1, 1}))
                            .contiguous(conv.weight.suggest_memory_format()),
                        affine.bias};
   });
+  if (relu) {
+    return conv2d_relu(x, folded.weight, folded.bias, conv.options.stride(), *padding,
+                       conv.options.dilation(), conv.options.groups());
+  }
   return conv2d(x, folded.weight, folded.bias, conv.options.stride(), *padding,
                 conv.options.dilation(), conv.options.groups());
+}
+
+}  // namespace
+
+torch::Tensor conv_batch_norm(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
+                              const torch::Tensor& x) {
+  return conv_batch_norm(conv, bn, x, /*relu=*/false);
+}
+
+torch::Tensor conv_batch_norm_relu(nn::Conv2dImpl& conv, nn::BatchNorm2dImpl& bn,
+                                   const torch::Tensor& x) {
+  return conv_batch_norm(conv, bn, x, /*relu=*/true);
 }
 
 torch::Tensor transposed_batch_norm(nn::ConvTranspose2dImpl& conv, nn::BatchNorm2dImpl& bn,
@@ -183,8 +200,8 @@ ResidualBlockImpl::ResidualBlockImpl(int64_t in, int64_t planes, int64_t stride)
 }
 
 torch::Tensor ResidualBlockImpl::forward(const torch::Tensor& x) {
-  torch::Tensor y = conv_batch_norm(*conv1, *norm1, x).relu_();
-  y = conv_batch_norm(*conv2, *norm2, y).relu_();
+  torch::Tensor y = conv_batch_norm_relu(*conv1, *norm1, x);
+  y = conv_batch_norm_relu(*conv2, *norm2, y);
   const torch::Tensor shortcut = downsample
                                      ? conv_batch_norm(*downsample[0]->as<nn::Conv2d>(),
                                                        *downsample[1]->as<nn::BatchNorm2d>(), x)

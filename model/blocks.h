@@ -105,6 +105,9 @@ TORCH_MODULE(ResidualBlock);
 // over the activations; otherwise the two layers as they are, so training is unchanged.
 torch::Tensor conv_batch_norm(torch::nn::Conv2dImpl& conv, torch::nn::BatchNorm2dImpl& bn,
                               const torch::Tensor& x);
+// relu(bn(conv(x))), the ReLU fused into the folded convolution where conv2d_relu can.
+torch::Tensor conv_batch_norm_relu(torch::nn::Conv2dImpl& conv, torch::nn::BatchNorm2dImpl& bn,
+                                   const torch::Tensor& x);
 
 // bn(conv_t(x)) for a 4x4, stride-2 transposed convolution, folded the same way at inference into
 // the direct convolution that transposed_forward runs.

@@ -67,7 +67,7 @@ void ContextEncoderImpl::init_weights() {
 }
 
 ContextFeatures ContextEncoderImpl::forward(const torch::Tensor& image, int64_t levels) {
-  torch::Tensor x = conv_batch_norm(*conv1, *norm1, image).relu_();
+  torch::Tensor x = conv_batch_norm_relu(*conv1, *norm1, image);
   x = run_stage(layer3, run_stage(layer2, run_stage(layer1, std::move(x))));
   ContextFeatures out;
   const auto run_heads = [&out](nn::ModuleList& heads, const torch::Tensor& input) {

@@ -11,6 +11,7 @@
 #include <tuple>
 #include <vector>
 
+#include "model/direct_conv.h"
 #include "model/onednn_config.h"
 
 #if TISTSL_HAVE_ONEDNN
@@ -110,9 +111,11 @@ dnnl::engine& cpu_engine() {
   return engine;
 }
 
-// One convolution problem: batch, input and output channels, input rows, width, bias or not, and
-// the zero rows padded above and below (1 and 1 for a whole image, 0 at a band's inner edge).
-using Problem = std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, bool, int64_t, int64_t>;
+// One convolution problem: batch, input and output channels, input rows, width, bias or not, the
+// zero rows padded above and below (1 and 1 for a whole image, 0 at a band's inner edge), and
+// whether a ReLU is fused into the output.
+using Problem =
+    std::tuple<int64_t, int64_t, int64_t, int64_t, int64_t, bool, int64_t, int64_t, bool>;
 
 struct Kernel {
   bool available = false;  // false: oneDNN has no Winograd kernel for it on this CPU
@@ -121,8 +124,8 @@ struct Kernel {
   dnnl::convolution_forward primitive;
 };
 
-Problem whole_image(const torch::Tensor& x, const torch::Tensor& weight, bool bias) {
-  return {x.size(0), x.size(1), weight.size(0), x.size(2), x.size(3), bias, 1, 1};
+Problem whole_image(const torch::Tensor& x, const torch::Tensor& weight, bool bias, bool relu) {
+  return {x.size(0), x.size(1), weight.size(0), x.size(2), x.size(3), bias, 1, 1, relu};
 }
 
 // The Winograd primitive of a problem, created once (also when there is none, so that a CPU
@@ -136,7 +139,7 @@ const Kernel& kernel_for(const Problem& problem, const memory::desc* weight_layo
   std::unique_ptr<Kernel>& slot = kernels[problem];
   if (slot) return *slot;
   slot = std::make_unique<Kernel>();
-  const auto [n, c, k, h, w, bias, above, below] = problem;
+  const auto [n, c, k, h, w, bias, above, below, relu] = problem;
   const int64_t out_h = h + above + below - 2;
   const memory::desc src({n, c, h, w}, memory::data_type::f32, memory::format_tag::any);
   const memory::desc weights({k, c, 3, 3}, memory::data_type::f32, memory::format_tag::any);
@@ -154,6 +157,11 @@ const Kernel& kernel_for(const Problem& problem, const memory::desc* weight_layo
     // The scratchpad (the transformed tiles, tens of MB) is ours to give (Workspace below).
     dnnl::primitive_attr attr;
     attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
+    if (relu) {
+      dnnl::post_ops post_ops;
+      post_ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
+      attr.set_post_ops(post_ops);
+    }
     return dnnl::convolution_forward::primitive_desc(desc, attr, cpu_engine());
   };
   try {
@@ -287,7 +295,7 @@ struct Band {
 // frame's 1/4-resolution GRU needs 520 MB whole and runs in 16 bands. Empty where a band's
 // kernel is missing.
 std::vector<Band> plan_bands(const Problem& image) {
-  const auto [n, c, k, h, w, bias, above, below] = image;
+  const auto [n, c, k, h, w, bias, above, below, relu] = image;
   const Kernel& whole = kernel_for(image);
   if (!whole.available) return {};
   if (whole.extra_bytes <= kMaxExtraBytes) return {{0, h, 0, h, &whole}};
@@ -303,7 +311,7 @@ std::vector<Band> plan_bands(const Problem& image) {
       const memory::desc first_layout =
           bands.empty() ? memory::desc() : bands.front().kernel->pd.weights_desc();
       const Kernel& kernel =
-          kernel_for({n, c, k, in_end - in_row, w, bias, row == 0 ? 1 : 0, end == h ? 1 : 0},
+          kernel_for({n, c, k, in_end - in_row, w, bias, row == 0 ? 1 : 0, end == h ? 1 : 0, relu},
                      bands.empty() ? nullptr : &first_layout);
       if (!kernel.available) return {};
       fits = kernel.extra_bytes <= kMaxExtraBytes;
@@ -317,20 +325,21 @@ std::vector<Band> plan_bands(const Problem& image) {
 // plan_bands, planned once per problem: the search tries band heights and asks for a kernel per
 // band, work that every call of a layer would otherwise repeat.
 const std::vector<Band>& bands_for(const torch::Tensor& x, const torch::Tensor& weight,
-                                   bool bias) {
+                                   bool bias, bool relu) {
   static std::mutex mutex;
   static std::map<Problem, std::vector<Band>> plans;
-  const Problem image = whole_image(x, weight, bias);
+  const Problem image = whole_image(x, weight, bias, relu);
   const std::lock_guard<std::mutex> lock(mutex);
   auto found = plans.find(image);
   if (found == plans.end()) found = plans.emplace(image, plan_bands(image)).first;
   return found->second;
 }
 
-// The Winograd convolution, or an undefined tensor where oneDNN has no kernel for it.
+// The Winograd convolution (followed by a ReLU where `relu`), or an undefined tensor where oneDNN
+// has no kernel for it.
 torch::Tensor winograd(const torch::Tensor& input, const torch::Tensor& weight,
-                       const torch::Tensor& bias) {
-  const std::vector<Band>& bands = bands_for(input, weight, bias.defined());
+                       const torch::Tensor& bias, bool relu) {
+  const std::vector<Band>& bands = bands_for(input, weight, bias.defined(), relu);
   if (bands.empty()) return {};
   const int64_t groups = 1;
   const std::vector<int64_t> ones{1, 1};
@@ -367,7 +376,7 @@ torch::Tensor winograd(const torch::Tensor& input, const torch::Tensor& weight,
 
 #else
 
-torch::Tensor winograd(const torch::Tensor&, const torch::Tensor&, const torch::Tensor&) {
+torch::Tensor winograd(const torch::Tensor&, const torch::Tensor&, const torch::Tensor&, bool) {
   return {};
 }
 
@@ -412,7 +421,7 @@ bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
                       torch::IntArrayRef dilation, int64_t groups) {
   if (!may_apply(x, weight, stride, padding, dilation, groups)) return false;
 #if TISTSL_HAVE_ONEDNN
-  return kernel_for(whole_image(x, weight, true)).available;
+  return kernel_for(whole_image(x, weight, true, false)).available;
 #else
   return false;
 #endif
@@ -422,7 +431,7 @@ int64_t winograd_band_rows(const torch::Tensor& x, const torch::Tensor& weight) 
   const std::vector<int64_t> ones{1, 1};
   if (!may_apply(x, weight, ones, ones, ones, 1)) return 0;
 #if TISTSL_HAVE_ONEDNN
-  const std::vector<Band>& bands = bands_for(x, weight, /*bias=*/true);
+  const std::vector<Band>& bands = bands_for(x, weight, /*bias=*/true, /*relu=*/false);
   return bands.empty() ? 0 : bands.front().out_rows;
 #else
   return 0;
@@ -440,7 +449,7 @@ torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const 
                      torch::IntArrayRef stride, torch::IntArrayRef padding,
                      torch::IntArrayRef dilation, int64_t groups) {
   if (may_apply(x, weight, stride, padding, dilation, groups)) {
-    torch::Tensor out = winograd(x, weight, bias);
+    torch::Tensor out = winograd(x, weight, bias, /*relu=*/false);
     if (out.defined()) return out;
   }
   const ConvWeights converted = in_autocast_type(x, weight, bias);
@@ -448,6 +457,39 @@ torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const 
     return torch::conv2d(x, converted.weight, converted.bias, stride, padding, dilation, groups);
   }
   return torch::conv2d(x, weight, bias, stride, padding, dilation, groups);
+}
+
+torch::Tensor conv2d_relu(torch::nn::Conv2dImpl& layer, const torch::Tensor& x) {
+  const torch::IntArrayRef padding = padding_of(layer);
+  if (padding.empty()) return layer.forward(x).relu_();
+  return conv2d_relu(x, layer.weight, layer.bias, layer.options.stride(), padding,
+                     layer.options.dilation(), layer.options.groups());
+}
+
+torch::Tensor conv2d_relu(const torch::Tensor& x, const torch::Tensor& weight,
+                          const torch::Tensor& bias, torch::IntArrayRef stride,
+                          torch::IntArrayRef padding, torch::IntArrayRef dilation,
+                          int64_t groups) {
+  // Under NoWinogradGuard too: the direct kernel's blocked weight is also derived per weight
+  // change, and the EMA teacher's trainer tests took 3-5x as long with it.
+  if (groups == 1 && !torch::GradMode::is_enabled() && winograd_enabled) {
+    torch::Tensor out;
+    if (may_apply(x, weight, stride, padding, dilation, groups)) {
+      out = winograd(x, weight, bias, /*relu=*/true);
+    }
+    if (!out.defined()) {
+      const ConvWeights converted = in_autocast_type(x, weight, bias);
+      if (converted.weight.defined()) {
+        // As autocast would: the input in the weight's (autocast) type.
+        out = direct_conv2d_relu(x.to(converted.weight.scalar_type()), converted.weight,
+                                 converted.bias, stride, padding, dilation);
+      } else if (!at::autocast::is_cpu_enabled()) {
+        out = direct_conv2d_relu(x, weight, bias, stride, padding, dilation);
+      }
+    }
+    if (out.defined()) return out;
+  }
+  return conv2d(x, weight, bias, stride, padding, dilation, groups).relu_();
 }
 
 ConvWeights derived_weights(const char* purpose, const std::vector<torch::Tensor>& sources,

@@ -29,6 +29,20 @@ torch::Tensor conv2d(const torch::Tensor& x, const torch::Tensor& weight, const 
                      torch::IntArrayRef stride, torch::IntArrayRef padding,
                      torch::IntArrayRef dilation, int64_t groups);
 
+// The name under which the fused direct convolution and ReLU (model/direct_conv.h) records
+// itself, with the same inputs as the Winograd one.
+inline constexpr char kDirectReluScope[] = "tistsl::conv2d_relu";
+
+// conv2d(...).relu_() with the ReLU applied as the convolution writes its output, where the CPU
+// path at inference allows: a post-op of the Winograd kernel in float32, oneDNN's direct
+// convolution elsewhere (bf16 under autocast, other kernel sizes). The same result; one pass
+// over the output fewer (a ReLU of its own took ~0.85 ms of a small-preset GRU iteration).
+torch::Tensor conv2d_relu(torch::nn::Conv2dImpl& layer, const torch::Tensor& x);
+torch::Tensor conv2d_relu(const torch::Tensor& x, const torch::Tensor& weight,
+                          const torch::Tensor& bias, torch::IntArrayRef stride,
+                          torch::IntArrayRef padding, torch::IntArrayRef dilation,
+                          int64_t groups);
+
 // A convolution's weight and bias (undefined: none).
 struct ConvWeights {
   torch::Tensor weight;
@@ -50,7 +64,7 @@ bool winograd_applies(const torch::Tensor& x, const torch::Tensor& weight,
                       torch::IntArrayRef stride, torch::IntArrayRef padding,
                       torch::IntArrayRef dilation, int64_t groups);
 
-// While alive, conv2d on this thread takes LibTorch's convolution only: for passes whose weights
+// While alive, conv2d and conv2d_relu on this thread take LibTorch's convolution only: for passes whose weights
 // change before they are used again, such as the EMA teacher in training. Transforming its weights
 // for the Winograd kernels on every step (~8 ms per MB of weight) cost more than the pass saved
 // (four training tests took 3-6x as long). A guard, not a rule on how often a weight changes: a

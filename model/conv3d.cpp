@@ -1,7 +1,10 @@
 #include "model/conv3d.h"
 
 #include <ATen/ops/mkldnn_convolution.h>
+#include <ATen/record_function.h>
 #include <c10/core/impl/LocalDispatchKeySet.h>
+
+#include <algorithm>
 
 #include "model/conv2d.h"
 #include "model/precision.h"
@@ -24,17 +27,96 @@ torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
                                 1);
 }
 
+namespace {
+
+// Multiversioned for the vector units this CPU has (AVX-512, AVX2 + FMA, baseline): the project
+// builds for baseline x86-64, whose SSE2 ran this loop at a third of the AVX2 rate.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define TISTSL_VECTOR_CLONES \
+  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define TISTSL_VECTOR_CLONES
+#endif
+
+// out[y, x] += sum over (i, j, k) of tap[9i + 3j + k] padded[i, y + j, x + k], for y < h,
+// x < width, where padded holds three consecutive input planes with a zero border,
+// 3 x (h + 2) x (width + 2): all 27 taps in one pass, so each output is loaded and stored once.
+// (Two output rows per pass, sharing the loaded input rows, stopped GCC vectorising: 5x slower.)
+TISTSL_VECTOR_CLONES
+void add_volume_taps(const float* __restrict padded, const float* __restrict tap, int64_t h,
+                     int64_t width, float* __restrict out) {
+  const int64_t stride = width + 2, plane = (h + 2) * stride;
+  for (int64_t y = 0; y < h; ++y) {
+    float* __restrict row = out + y * width;
+    const float* __restrict rows[9];
+    for (int64_t i = 0; i < 3; ++i) {
+      for (int64_t j = 0; j < 3; ++j) rows[3 * i + j] = padded + i * plane + (y + j) * stride;
+    }
+    for (int64_t x = 0; x < width; ++x) {
+      float sum = row[x];
+      for (int64_t r = 0; r < 9; ++r) {
+        sum += tap[3 * r] * rows[r][x] + tap[3 * r + 1] * rows[r][x + 1] +
+               tap[3 * r + 2] * rows[r][x + 2];
+      }
+      row[x] = sum;
+    }
+  }
+}
+
+// The CPU float32 / bf16 case of one_output_conv3d_3x3x3: out[z] = sum over channels c of the
+// taps w[c] applied to input planes z - 1, z, z + 1. padded is the input in float32 with a zero
+// border of one plane, row and column, [B,C,D+2,H+2,W+2].
+void one_output_planes(const torch::Tensor& padded, const torch::Tensor& taps,
+                       torch::Tensor& out) {
+  const int64_t c = padded.size(1), d = out.size(1), h = out.size(2), w = out.size(3);
+  const int64_t plane_size = (h + 2) * (w + 2);
+  const float* in = padded.data_ptr<float>();
+  const float* tap = taps.data_ptr<float>();
+  float* result = out.data_ptr<float>();
+  at::parallel_for(0, out.size(0) * d, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      const int64_t batch = p / d, z = p % d;
+      float* plane_out = result + p * h * w;
+      std::fill(plane_out, plane_out + h * w, 0.0f);
+      for (int64_t ch = 0; ch < c; ++ch) {
+        // padded plane z is input plane z - 1
+        add_volume_taps(in + ((batch * c + ch) * (d + 2) + z) * plane_size, tap + ch * 27, h, w,
+                        plane_out);
+      }
+    }
+  });
+}
+
+}  // namespace
+
 torch::Tensor one_output_conv3d_3x3x3(const torch::Tensor& input, const torch::Tensor& weight) {
   TORCH_CHECK(weight.dim() == 5 && weight.size(0) == 1 && weight.size(2) == 3 &&
                   weight.size(3) == 3 && weight.size(4) == 3,
               "one_output_conv3d_3x3x3 needs a [1,C,3,3,3] weight, got ", weight.sizes());
-  // conv3d on a float32 CPU input bypasses autocast (the oneDNN call above); so does this.
-  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
+  TORCH_CHECK(input.dim() == 5 && input.size(1) == weight.size(1),
+              "one_output_conv3d_3x3x3 needs a [B,", weight.size(1), ",D,H,W] input, got ",
+              input.sizes());
+  RECORD_FUNCTION("tistsl::one_output_conv3d_3x3x3", std::vector<c10::IValue>({input}));
   const int64_t b = input.size(0), c = input.size(1), d = input.size(2), h = input.size(3),
                 w = input.size(4);
+  const torch::ScalarType type = input.scalar_type();
+  if (input.is_cpu() && (type == torch::kFloat32 || type == torch::kBFloat16)) {
+    // With 8 input channels and one output, oneDNN's 2D and 3D convolutions both ran below
+    // 50 GFLOP/s (15 in bf16: 7 ms of a 256x320 frame); a direct loop over the planes, summed
+    // in float32 with float32 taps.
+    torch::Tensor padded =
+        torch::zeros({b, c, d + 2, h + 2, w + 2}, input.options().dtype(torch::kFloat32));
+    padded.narrow(2, 1, d).narrow(3, 1, h).narrow(4, 1, w).copy_(input);
+    const torch::Tensor taps = weight[0].to(torch::kFloat32).contiguous();  // [C,3,3,3]
+    torch::Tensor out = torch::empty({b, d, h, w}, padded.options());
+    one_output_planes(padded, taps, out);
+    return out;
+  }
+  // conv3d on a float32 CPU input bypasses autocast (the oneDNN call above); so does this.
+  const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
   // [B,C,D,H,W] -> [B*D,C,H,W]; [1,C,3,3,3] -> [3,C,3,3], output k = the weight's depth tap k
   const torch::Tensor planes = input.transpose(1, 2).reshape({b * d, c, h, w});
-  const torch::Tensor taps_weight = weight[0].transpose(0, 1).to(input.scalar_type()).contiguous();
+  const torch::Tensor taps_weight = weight[0].transpose(0, 1).to(type).contiguous();
   const torch::Tensor taps =
       at_least_float32(torch::conv2d(planes, taps_weight, {}, 1, 1)).view({b, d, 3, h, w});
   // out[z] = tap 0 of plane z-1 + tap 1 of plane z + tap 2 of plane z+1 (zero outside)

@@ -22,9 +22,10 @@ torch::Tensor conv_transpose3d_k4s2p1(const torch::Tensor& input, const torch::T
 
 // conv3d(input, weight, {}, 1, 1) for a [1,C,3,3,3] weight, squeezed to [B,D,H,W], in at least
 // float32, for inference only (the IGEV classifier). oneDNN writes a one-output 3D convolution
-// into a 16-channel blocked buffer and runs it at ~20 GFLOP/s; here the depth axis becomes the
-// batch of one [C -> 3] 2D convolution, one output per depth tap, and the three taps are summed
-// at their depth offsets. Computes in the input's type, as conv3d on CPU does.
+// into a 16-channel blocked buffer and runs it at ~20 GFLOP/s. On the CPU, for float32 and bf16
+// inputs, a direct loop over the output planes sums in float32; elsewhere (CUDA, double) the
+// depth axis becomes the batch of one [C -> 3] 2D convolution, one output per depth tap, summed
+// at their depth offsets.
 torch::Tensor one_output_conv3d_3x3x3(const torch::Tensor& input, const torch::Tensor& weight);
 
 // Whether the oneDNN path applies to this input.

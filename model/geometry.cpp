@@ -2,6 +2,7 @@
 
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
+#include <ATen/record_function.h>
 #include <c10/core/impl/LocalDispatchKeySet.h>
 
 #include <cmath>
@@ -95,17 +96,32 @@ torch::Tensor CombinedGeoEncodingVolume::lookup_sampled(const torch::Tensor& dis
 
 namespace {
 
-// grid_sample's bilinear tap along x with align_corners and zero padding, at x in pixels.
+// The taps x + k for k = -r..r of grid_sample's bilinear interpolation along a row (align_corners,
+// zero padding), x in pixels, into out[0..2r]: the taps share x's fractional part, so the floor
+// and the weights are computed once, and a window inside the row needs no bounds checks.
 template <typename T>
-T interpolate_row(const T* row, int64_t width, T x) {
-  if (!std::isfinite(x)) return T(0);
+void interpolate_taps(const T* row, int64_t width, T x, int64_t radius, T* out) {
+  const int64_t taps = 2 * radius + 1;
+  if (!std::isfinite(x)) {
+    for (int64_t t = 0; t < taps; ++t) out[t] = T(0);
+    return;
+  }
   const T left = std::floor(x);
-  const T right_weight = x - left;
-  const auto i = static_cast<int64_t>(left);
-  T value = 0;
-  if (i >= 0 && i < width) value += (T(1) - right_weight) * row[i];
-  if (i + 1 >= 0 && i + 1 < width) value += right_weight * row[i + 1];
-  return value;
+  const T right_weight = x - left, left_weight = T(1) - right_weight;
+  const int64_t first = static_cast<int64_t>(left) - radius;
+  if (first >= 0 && first + taps < width) {
+    for (int64_t t = 0; t < taps; ++t) {
+      out[t] = left_weight * row[first + t] + right_weight * row[first + t + 1];
+    }
+    return;
+  }
+  for (int64_t t = 0; t < taps; ++t) {
+    const int64_t i = first + t;
+    T value = 0;
+    if (i >= 0 && i < width) value += left_weight * row[i];
+    if (i + 1 >= 0 && i + 1 < width) value += right_weight * row[i + 1];
+    out[t] = value;
+  }
 }
 
 }  // namespace
@@ -113,6 +129,7 @@ T interpolate_row(const T* row, int64_t width, T x) {
 // The same taps as lookup_sampled, written straight into the [B,H,W,162] result, one pixel at a
 // time: no sampling grids, no intermediate tensors, no concatenation.
 torch::Tensor CombinedGeoEncodingVolume::lookup_cpu(const torch::Tensor& disp) const {
+  RECORD_FUNCTION("tistsl::geo_lookup", std::vector<c10::IValue>({disp}));
   const int64_t pixels = batch_ * height_ * width_;
   const int64_t taps = 2 * radius_ + 1;
   const int64_t groups = gev_pyramid_[0].size(1);
@@ -141,16 +158,12 @@ torch::Tensor CombinedGeoEncodingVolume::lookup_cpu(const torch::Tensor& disp) c
           const auto scale = static_cast<scalar_t>(int64_t{1} << i);
           const scalar_t centre = disparity[p] / scale;
           const scalar_t* volume = gev[i] + p * groups * gev_width[i];
-          const scalar_t* row = corr[i] + p * corr_width[i];
-          for (int64_t t = 0; t < taps; ++t) {
-            const auto offset = static_cast<scalar_t>(t - radius_);
-            for (int64_t g = 0; g < groups; ++g) {
-              o[g * taps + t] =
-                  interpolate_row(volume + g * gev_width[i], gev_width[i], offset + centre);
-            }
-            o[groups * taps + t] =
-                interpolate_row(row, corr_width[i], column / scale - centre + offset);
+          for (int64_t g = 0; g < groups; ++g) {
+            interpolate_taps(volume + g * gev_width[i], gev_width[i], centre, radius_,
+                             o + g * taps);
           }
+          interpolate_taps(corr[i] + p * corr_width[i], corr_width[i], column / scale - centre,
+                           radius_, o + groups * taps);
           o += per_level;
         }
       }

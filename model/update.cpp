@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "model/conv2d.h"
+#include "model/direct_conv.h"
 #include "model/precision.h"
 
 namespace tistsl::model {
@@ -72,16 +73,19 @@ torch::Tensor adjacent_channels(const torch::Tensor& a, const torch::Tensor& b) 
   return a.as_strided(sizes, a.strides(), a.storage_offset());
 }
 
-// convd1(disp) (one input channel, 7x7). At inference under CPU autocast it stays in float32,
-// as its input is: oneDNN's bf16 kernels run that shape at ~90 GFLOP/s against ~235 in float32
-// (4.3 against 1.6 ms of a 256x320 frame). The next convolution takes its output in bf16.
+// relu(convd1(disp)) (one input channel, 7x7). At inference under CPU autocast it stays in
+// float32, as its input is: oneDNN's bf16 kernels run that shape at ~90 GFLOP/s against ~235 in
+// float32 (4.3 against 1.6 ms of a 256x320 frame). The next convolution takes its output in bf16.
 torch::Tensor disparity_features(nn::Conv2dImpl& convd1, const torch::Tensor& disp) {
   if (torch::GradMode::is_enabled() || !disp.is_cpu() || !at::autocast::is_cpu_enabled() ||
       disp.scalar_type() != torch::kFloat32) {
-    return convd1.forward(disp);
+    return conv2d_relu(convd1, disp);
   }
+  const torch::Tensor fused = direct_conv2d_relu(disp, convd1.weight, convd1.bias,
+                                                 convd1.options.stride(), {3, 3}, {1, 1});
+  if (fused.defined()) return fused;
   const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
-  return convd1.forward(disp);
+  return convd1.forward(disp).relu_();
 }
 
 }  // namespace
@@ -156,10 +160,10 @@ MotionEncoderImpl::MotionEncoderImpl(int64_t geo_channels) {
 }
 
 torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& disp, const torch::Tensor& geo) {
-  const torch::Tensor cor = conv2d(*convc2, convc1->forward(geo).relu_()).relu_();
+  const torch::Tensor cor = conv2d_relu(*convc2, conv2d_relu(*convc1, geo));
   // One-channel input and weight leave the layout open; this one follows the geometry's.
   const torch::Tensor disp_in = in_layout_of(disp, cor);
-  const torch::Tensor dis = conv2d(*convd2, disparity_features(*convd1, disp_in).relu_()).relu_();
+  const torch::Tensor dis = conv2d_relu(*convd2, disparity_features(*convd1, disp_in));
   if (!torch::GradMode::is_enabled()) return motion_with_disparity(cor, dis, disp_in);
   const torch::Tensor out = conv->forward(torch::cat({cor, dis}, 1)).relu_();
   // The motion features only enter the GRU's convolutions, so the raw disparity may take their
@@ -180,8 +184,7 @@ torch::Tensor MotionEncoderImpl::motion_with_disparity(const torch::Tensor& cor,
                            torch::constant_pad_nd(conv->bias, {0, 1})};
       });
   torch::Tensor out =
-      conv2d(torch::cat({cor, dis}, 1), padded.weight, padded.bias, {1, 1}, {1, 1}, {1, 1}, 1)
-          .relu_();
+      conv2d_relu(torch::cat({cor, dis}, 1), padded.weight, padded.bias, {1, 1}, {1, 1}, {1, 1}, 1);
   out.narrow(1, out.size(1) - 1, 1).copy_(disp);
   return out;
 }
@@ -192,7 +195,7 @@ DispHeadImpl::DispHeadImpl(int64_t input, int64_t hidden) {
 }
 
 torch::Tensor DispHeadImpl::forward(const torch::Tensor& x) {
-  const torch::Tensor hidden = conv2d(*conv1, x).relu_();
+  const torch::Tensor hidden = conv2d_relu(*conv1, x);
   if (torch::GradMode::is_enabled()) return conv2->forward(hidden);
   return one_output_conv3x3(*conv2, hidden);
 }

@@ -91,12 +91,12 @@ std::string shaped_key(const at::RecordFunction& fn) {
   return key;
 }
 
-// aten's convolutions and the Winograd one (model/conv2d.h), which records itself with
-// aten::mkldnn_convolution's inputs and counts the arithmetic of the direct convolution it
-// replaces.
+// aten's convolutions, the Winograd one and the direct one with its ReLU fused (model/conv2d.h),
+// which record themselves with aten::mkldnn_convolution's inputs: the Winograd one counts the
+// arithmetic of the direct convolution it replaces.
 bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution" ||
-         name == model::kWinogradScope;
+         name == model::kWinogradScope || name == model::kDirectReluScope;
 }
 
 // The convolution entry points, which the convolution shapes already list.

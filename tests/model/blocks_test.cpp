@@ -193,6 +193,13 @@ TEST(Conv3d, OneOutputDepthTapsMatchTheConvolution) {
       EXPECT_GT(expected.abs().max().item<double>(), 1.0);
     }
   }
+  // A bf16 input (the classifier's under autocast) is read as bf16 and summed in float32.
+  const torch::Tensor weight = torch::randn({1, 8, 3, 3, 3});
+  const torch::Tensor input = torch::randn({1, 8, 5, 7, 19}).to(torch::kBFloat16);
+  const torch::Tensor expected = torch::conv3d(input.to(torch::kFloat32), weight, {}, 1, 1);
+  const torch::Tensor got = one_output_conv3d_3x3x3(input, weight);
+  EXPECT_EQ(got.scalar_type(), torch::kFloat32);
+  EXPECT_LT((got - expected.squeeze(1)).abs().max().item<double>(), 1e-4);
 }
 
 TEST(ConvTranspose3d, PhasesMatchLibTorchWithGradientsAndUnderBf16Autocast) {

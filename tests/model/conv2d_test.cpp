@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <thread>
+
+#include "model/direct_conv.h"
+
 namespace tistsl::model {
 namespace {
 
@@ -144,6 +148,115 @@ TEST(Conv2d, AutocastTakesWeightsConvertedOnceWithTheSameResult) {
                            torch::conv2d(x, derived, {}, 1, 1)));
   at::autocast::set_cpu_enabled(false);
   at::autocast::clear_cache();
+}
+
+// conv2d_relu against LibTorch's convolution and ReLU: the Winograd kernel with its ReLU post-op
+// (3x3), oneDNN's direct convolution with it (1x1, 7x7 with one input channel, stride 2), in both
+// layouts, with and without a bias.
+TEST(Conv2dRelu, MatchesTheConvolutionThenTheReLU) {
+  const torch::NoGradGuard no_grad;
+  torch::manual_seed(9);
+  struct Shape {
+    int64_t in, out, kernel, stride, padding;
+  };
+  for (const Shape& shape : {Shape{64, 80, 3, 1, 1}, Shape{162, 64, 1, 1, 0},
+                             Shape{1, 64, 7, 1, 3}, Shape{32, 48, 3, 2, 1}}) {
+    for (const torch::MemoryFormat format :
+         {torch::MemoryFormat::ChannelsLast, torch::MemoryFormat::Contiguous}) {
+      for (const bool with_bias : {true, false}) {
+        // One image, as the network runs them (oneDNN has only its reference kernel for a
+        // batch of one-channel images in channels-last).
+        const torch::Tensor x = torch::randn({1, shape.in, 48, 64}).contiguous(format);
+        const torch::Tensor weight =
+            torch::randn({shape.out, shape.in, shape.kernel, shape.kernel}) * 0.05;
+        const torch::Tensor bias = with_bias ? torch::randn({shape.out}) : torch::Tensor();
+        const std::vector<int64_t> stride{shape.stride, shape.stride};
+        const std::vector<int64_t> padding{shape.padding, shape.padding};
+        const torch::Tensor expected =
+            torch::conv2d(x, weight, bias, stride, padding).relu_();
+        const torch::Tensor actual = conv2d_relu(x, weight, bias, stride, padding, kOnes, 1);
+        ASSERT_EQ(actual.sizes(), expected.sizes());
+        EXPECT_LT(relative_error(actual, expected), 2e-5) << shape.in << " -> " << shape.out;
+        EXPECT_EQ(actual.suggest_memory_format(), expected.suggest_memory_format());
+        EXPECT_GT((expected == 0).sum().item<int64_t>(), 0);  // the ReLU clipped something
+        // The network's layout; in NCHW oneDNN may have only its reference kernel (7x7 here),
+        // and conv2d_relu then takes LibTorch's convolution and a ReLU.
+        if ((shape.kernel != 3 || shape.stride != 1) &&
+            format == torch::MemoryFormat::ChannelsLast) {
+          const torch::Tensor direct = direct_conv2d_relu(x, weight, bias, stride, padding, kOnes);
+          if (!direct.defined()) GTEST_SKIP() << "no oneDNN direct kernel (or no oneDNN headers)";
+          EXPECT_LT(relative_error(direct, expected), 1e-5);
+        }
+      }
+    }
+  }
+}
+
+// Under CPU autocast the fused direct convolution gives autocast's bits (a bf16 output, its ReLU
+// on the float32 accumulator commutes with the rounding); with gradients it is the convolution and
+// ReLU LibTorch differentiates.
+TEST(Conv2dRelu, AutocastBitsAndGradients) {
+  torch::manual_seed(10);
+  torch::nn::Conv2d layer(torch::nn::Conv2dOptions(64, 96, 3).padding(1));
+  const torch::Tensor x =
+      torch::randn({1, 64, 32, 40}).contiguous(torch::MemoryFormat::ChannelsLast);
+  {
+    const torch::NoGradGuard no_grad;
+    at::autocast::set_cpu_enabled(true);
+    at::autocast::set_autocast_cpu_dtype(torch::kBFloat16);
+    const torch::Tensor expected = layer->forward(x).relu_();
+    const torch::Tensor actual = conv2d_relu(*layer, x);
+    at::autocast::set_cpu_enabled(false);
+    at::autocast::clear_cache();
+    EXPECT_EQ(actual.scalar_type(), torch::kBFloat16);
+    EXPECT_TRUE(torch::equal(actual, expected));
+    const torch::Tensor weight = layer->weight.to(torch::kBFloat16);
+    if (!direct_conv2d_relu(x.to(torch::kBFloat16), weight, layer->bias.to(torch::kBFloat16),
+                            kOnes, kOnes, kOnes)
+             .defined()) {
+      GTEST_SKIP() << "no oneDNN direct bf16 kernel (or no oneDNN headers)";
+    }
+  }
+  const torch::Tensor leaf = x.clone().requires_grad_(true);
+  const torch::Tensor y = conv2d_relu(*layer, leaf);
+  ASSERT_TRUE(y.requires_grad());
+  y.sum().backward();
+  const torch::Tensor reference_leaf = x.clone().requires_grad_(true);
+  layer->forward(reference_leaf).relu().sum().backward();
+  EXPECT_LT(relative_error(leaf.grad(), reference_leaf.grad()), 1e-5);
+}
+
+// Two threads running the same fused layer at once (FVP and BVP in bidirectional mode) get the
+// single thread's bits: each call has its own scratchpad.
+TEST(Conv2dRelu, ConcurrentCallsOfOneLayerAgree) {
+  torch::manual_seed(11);
+  const torch::Tensor weight = torch::randn({128, 128, 3, 3}).mul_(0.05).to(torch::kBFloat16);
+  const torch::Tensor bias = torch::randn({128}).to(torch::kBFloat16);
+  std::vector<torch::Tensor> inputs, expected;
+  const torch::NoGradGuard no_grad;
+  for (int i = 0; i < 2; ++i) {
+    inputs.push_back(torch::randn({1, 128, 64, 80})
+                         .to(torch::kBFloat16)
+                         .contiguous(torch::MemoryFormat::ChannelsLast));
+    expected.push_back(conv2d_relu(inputs[i], weight, bias, kOnes, kOnes, kOnes, 1));
+  }
+  if (!direct_conv2d_relu(inputs[0], weight, bias, kOnes, kOnes, kOnes).defined()) {
+    GTEST_SKIP() << "no oneDNN direct bf16 kernel (or no oneDNN headers)";
+  }
+  std::vector<int> mismatches(2, 0);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 2; ++i) {
+    threads.emplace_back([&, i] {
+      const torch::NoGradGuard no_grad_here;
+      for (int rep = 0; rep < 20; ++rep) {
+        const torch::Tensor got = conv2d_relu(inputs[i], weight, bias, kOnes, kOnes, kOnes, 1);
+        if (!torch::equal(got, expected[i])) ++mismatches[i];
+      }
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  EXPECT_EQ(mismatches[0], 0);
+  EXPECT_EQ(mismatches[1], 0);
 }
 
 // derive() runs once per change of its sources.

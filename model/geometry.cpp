@@ -124,6 +124,18 @@ void interpolate_taps(const T* row, int64_t width, T x, int64_t radius, T* out) 
   }
 }
 
+// Asks the cache for a pixel's GEV rows and correlation row at one level, a few pixels ahead of
+// the one being read. The pixels are read in order, yet the hardware prefetcher left the lookup
+// waiting on memory that the convolutions had evicted since the last iteration: 1.65 ms a lookup
+// in the network against 0.72 alone, 74% of its samples on one load; 0.6-0.75 ms with this.
+// Only the window around the pixel's disparity, 2 cache lines a row of 3, ran as slowly as none.
+template <typename T>
+void prefetch_rows(const T* values, int64_t count) {
+  constexpr int64_t kLine = 64 / static_cast<int64_t>(sizeof(T));  // values per cache line
+  for (int64_t k = 0; k < count; k += kLine) __builtin_prefetch(values + k);
+  __builtin_prefetch(values + count - 1);
+}
+
 }  // namespace
 
 // The same taps as lookup_sampled, written straight into the [B,H,W,162] result, one pixel at a
@@ -158,6 +170,11 @@ torch::Tensor CombinedGeoEncodingVolume::lookup_cpu(const torch::Tensor& disp) c
           const auto scale = static_cast<scalar_t>(int64_t{1} << i);
           const scalar_t centre = disparity[p] / scale;
           const scalar_t* volume = gev[i] + p * groups * gev_width[i];
+          constexpr int64_t kAhead = 4;  // pixels; 2 to 16 ran alike
+          if (p + kAhead < end) {
+            prefetch_rows(gev[i] + (p + kAhead) * groups * gev_width[i], groups * gev_width[i]);
+            prefetch_rows(corr[i] + (p + kAhead) * corr_width[i], corr_width[i]);
+          }
           for (int64_t g = 0; g < groups; ++g) {
             interpolate_taps(volume + g * gev_width[i], gev_width[i], centre, radius_,
                              o + g * taps);

@@ -3,7 +3,7 @@
 # arithmetic) and after (this round), alternated, five rounds, 256x320, 12 iterations, median of
 # 5 each: IP for both presets and precisions, and FVP for the FVP/IP ratios. Prints one JSON line
 # per run.
-R=/work/ref/IGEV-Stereo; B=/work/exp/bench/r8_after; A=/work/exp/bench/s9_final
+R=/work/ref/IGEV-Stereo; B=/work/exp/bench/r8_after; A=/work/exp/bench/s9_final2
 for round in 1 2 3 4 5; do
   for q in fp32 bf16; do
     f=""; [ $q = bf16 ] && f=--bf16

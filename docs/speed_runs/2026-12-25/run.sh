@@ -4,7 +4,7 @@
 # the real video with the defaults, the SCARED keyframe through predict, one fresh video.
 set -u
 cd /work/main
-A=/work/exp/bench/s9_final; B=/work/exp/bench/r8_after
+A=/work/exp/bench/s9_final2; B=/work/exp/bench/r8_after
 O=/work/exp/bench/round9; mkdir -p $O
 lscpu | grep -E "Model name" > $O/cpu.txt
 for pq in "official fp32" "small fp32"; do

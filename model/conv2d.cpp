@@ -12,11 +12,7 @@
 #include <vector>
 
 #include "model/direct_conv.h"
-#include "model/onednn_config.h"
-
-#if TISTSL_HAVE_ONEDNN
-#include <oneapi/dnnl/dnnl.hpp>
-#endif
+#include "model/onednn_common.h"
 
 namespace tistsl::model {
 
@@ -106,11 +102,6 @@ void erase_expired(Cache& cache) {
 
 using dnnl::memory;
 
-dnnl::engine& cpu_engine() {
-  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  return engine;
-}
-
 // One convolution problem: batch, input and output channels, input rows, width, bias or not, the
 // zero rows padded above and below (1 and 1 for a whole image, 0 at a band's inner edge), and
 // whether a ReLU is fused into the output.
@@ -162,7 +153,7 @@ const Kernel& kernel_for(const Problem& problem, const memory::desc* weight_layo
       post_ops.append_eltwise(1.0f, dnnl::algorithm::eltwise_relu, 0.0f, 0.0f);
       attr.set_post_ops(post_ops);
     }
-    return dnnl::convolution_forward::primitive_desc(desc, attr, cpu_engine());
+    return dnnl::convolution_forward::primitive_desc(desc, attr, onednn_cpu_engine());
   };
   try {
     try {
@@ -189,8 +180,8 @@ memory transform_weight(const Kernel& kernel, const torch::Tensor& weight, dnnl:
   const torch::Tensor hwio = weight.permute({2, 3, 1, 0}).contiguous();
   memory user({{weight.size(0), weight.size(1), 3, 3}, memory::data_type::f32,
                memory::format_tag::hwio},
-              cpu_engine(), hwio.data_ptr());
-  memory transformed(kernel.pd.weights_desc(), cpu_engine());
+              onednn_cpu_engine(), hwio.data_ptr());
+  memory transformed(kernel.pd.weights_desc(), onednn_cpu_engine());
   dnnl::reorder(user, transformed).execute(stream, user, transformed);
   stream.wait();
   return transformed;
@@ -255,7 +246,7 @@ class Workspace {
 memory rows_of(const torch::Tensor& t, int64_t row, int64_t rows) {
   const memory::desc desc({t.size(0), t.size(1), rows, t.size(3)}, memory::data_type::f32,
                           memory::dims(t.strides().begin(), t.strides().end()));
-  return memory(desc, cpu_engine(), t.data_ptr<float>() + row * t.stride(2));
+  return memory(desc, onednn_cpu_engine(), t.data_ptr<float>() + row * t.stride(2));
 }
 
 // Output rows [out_row, out_row + out_rows) of the convolution on `kernel`, read from input rows
@@ -266,18 +257,18 @@ void run_band(const Kernel& kernel, const torch::Tensor& x, int64_t in_row, int6
               int64_t out_row, int64_t out_rows, dnnl::stream& stream) {
   Workspace workspace(kernel.pd);
   memory src_user = rows_of(x, in_row, in_rows);
-  memory src(kernel.pd.src_desc(), cpu_engine(), workspace.source());
+  memory src(kernel.pd.src_desc(), onednn_cpu_engine(), workspace.source());
   dnnl::reorder(src_user, src).execute(stream, src_user, src);
-  memory dst(kernel.pd.dst_desc(), cpu_engine(), workspace.destination());
+  memory dst(kernel.pd.dst_desc(), onednn_cpu_engine(), workspace.destination());
   std::unordered_map<int, memory> args{
       {DNNL_ARG_SRC, src}, {DNNL_ARG_WEIGHTS, transformed}, {DNNL_ARG_DST, dst}};
   if (bias.defined()) {
     args.emplace(DNNL_ARG_BIAS,
                  memory({{bias.size(0)}, memory::data_type::f32, memory::format_tag::x},
-                        cpu_engine(), bias.data_ptr()));
+                        onednn_cpu_engine(), bias.data_ptr()));
   }
   args.emplace(DNNL_ARG_SCRATCHPAD,
-               memory(kernel.pd.scratchpad_desc(), cpu_engine(), workspace.scratchpad()));
+               memory(kernel.pd.scratchpad_desc(), onednn_cpu_engine(), workspace.scratchpad()));
   kernel.primitive.execute(stream, args);
   memory dst_user = rows_of(out, out_row, out_rows);
   dnnl::reorder(dst, dst_user).execute(stream, dst, dst_user);
@@ -341,36 +332,21 @@ torch::Tensor winograd(const torch::Tensor& input, const torch::Tensor& weight,
                        const torch::Tensor& bias, bool relu) {
   const std::vector<Band>& bands = bands_for(input, weight, bias.defined(), relu);
   if (bands.empty()) return {};
-  const int64_t groups = 1;
   const std::vector<int64_t> ones{1, 1};
-  // The guard keeps a view of the inputs: they live until it ends.
-  std::vector<c10::IValue> inputs;
-  at::RecordFunction guard(at::RecordScope::FUNCTION);
-  if (guard.isActive()) {
-    if (guard.needsInputs()) {
-      inputs = {input, weight, bias, ones, ones, ones, groups};
-      guard.before(kWinogradScope, &inputs);
-    } else {
-      guard.before(kWinogradScope);
-    }
-  }
-  // The output in the input's layout: NHWC for a channels-last input or weight, as LibTorch's
-  // convolution returns.
-  const bool channels_last = input.suggest_memory_format() == at::MemoryFormat::ChannelsLast ||
-                             weight.suggest_memory_format() == at::MemoryFormat::ChannelsLast;
-  const at::MemoryFormat format =
-      channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  RecordedConvolution record(kWinogradScope, input, weight, bias, ones, ones, ones);
+  // The output in LibTorch's layout (NHWC for a channels-last input or weight).
+  const at::MemoryFormat format = convolution_output_format(input, weight);
   const torch::Tensor x = input.contiguous(format);
   const torch::Tensor bias_plain = bias.defined() ? bias.contiguous() : bias;
   torch::Tensor out = torch::empty({x.size(0), weight.size(0), x.size(2), x.size(3)},
                                    x.options().memory_format(format));
-  dnnl::stream stream(cpu_engine());
+  dnnl::stream stream(onednn_cpu_engine());
   for (const Band& band : bands) {
     const memory transformed = cached_weight(*band.kernel, weight, stream);
     run_band(*band.kernel, x, band.in_row, band.in_rows, transformed, bias_plain, out,
              band.out_row, band.out_rows, stream);
   }
-  if (guard.isActive() && guard.needsOutputs()) guard.setOutputs(std::vector<c10::IValue>{out});
+  record.set_output(out);
   return out;
 }
 

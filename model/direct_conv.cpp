@@ -12,11 +12,7 @@
 #include <vector>
 
 #include "model/conv2d.h"
-#include "model/onednn_config.h"
-
-#if TISTSL_HAVE_ONEDNN
-#include <oneapi/dnnl/dnnl.hpp>
-#endif
+#include "model/onednn_common.h"
 
 namespace tistsl::model {
 
@@ -25,11 +21,6 @@ namespace tistsl::model {
 namespace {
 
 using dnnl::memory;
-
-dnnl::engine& cpu_engine() {
-  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  return engine;
-}
 
 memory::data_type onednn_type(torch::ScalarType type) {
   return type == torch::kBFloat16 ? memory::data_type::bf16 : memory::data_type::f32;
@@ -108,7 +99,7 @@ const Kernel& kernel_for(const torch::Tensor& x, const torch::Tensor& weight,
   // wrote over each other's partial sums.
   attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
   try {
-    slot->pd = dnnl::convolution_forward::primitive_desc(desc, attr, cpu_engine());
+    slot->pd = dnnl::convolution_forward::primitive_desc(desc, attr, onednn_cpu_engine());
     // The reference kernels run far below the unfused JIT convolution and ReLU.
     if (std::string(slot->pd.impl_info_str()).rfind("ref", 0) == 0) return *slot;
     slot->primitive = dnnl::convolution_forward(slot->pd);
@@ -130,10 +121,10 @@ torch::Tensor blocked_weight(const Kernel& kernel, const torch::Tensor& weight) 
            torch::Tensor blocked = torch::empty(
                {static_cast<int64_t>(layout.get_size())}, weight.options().dtype(torch::kUInt8));
            const torch::Tensor source = weight.contiguous();
-           memory user(desc_of(source, at::MemoryFormat::Contiguous), cpu_engine(),
+           memory user(desc_of(source, at::MemoryFormat::Contiguous), onednn_cpu_engine(),
                        source.data_ptr());
-           memory target(layout, cpu_engine(), blocked.data_ptr());
-           dnnl::stream stream(cpu_engine());
+           memory target(layout, onednn_cpu_engine(), blocked.data_ptr());
+           dnnl::stream stream(onednn_cpu_engine());
            dnnl::reorder(user, target).execute(stream, user, target);
            stream.wait();
            return ConvWeights{blocked, {}};
@@ -154,12 +145,7 @@ torch::Tensor direct_conv2d_relu(const torch::Tensor& x, const torch::Tensor& we
       dilation.size() != 2 || (bias.defined() && (!bias.is_cpu() || bias.dim() != 1))) {
     return {};
   }
-  // The output in LibTorch's layout: channels-last where the input or the weight suggests it.
-  const at::MemoryFormat format =
-      x.suggest_memory_format() == at::MemoryFormat::ChannelsLast ||
-              weight.suggest_memory_format() == at::MemoryFormat::ChannelsLast
-          ? at::MemoryFormat::ChannelsLast
-          : at::MemoryFormat::Contiguous;
+  const at::MemoryFormat format = convolution_output_format(x, weight);
   const torch::Tensor source = x.contiguous(format);
   std::vector<int64_t> out_sizes{x.size(0), weight.size(0)};
   for (int64_t i = 0; i < 2; ++i) {
@@ -172,25 +158,15 @@ torch::Tensor direct_conv2d_relu(const torch::Tensor& x, const torch::Tensor& we
   const Kernel& kernel =
       kernel_for(source, weight, bias_plain, out, format, stride, padding, dilation);
   if (!kernel.available) return {};
-  const int64_t groups = 1;
-  std::vector<c10::IValue> inputs;
-  at::RecordFunction guard(at::RecordScope::FUNCTION);
-  if (guard.isActive()) {
-    if (guard.needsInputs()) {
-      inputs = {x, weight, bias, padding.vec(), stride.vec(), dilation.vec(), groups};
-      guard.before(kDirectReluScope, &inputs);
-    } else {
-      guard.before(kDirectReluScope);
-    }
-  }
+  RecordedConvolution record(kDirectReluScope, x, weight, bias, padding, stride, dilation);
   const torch::Tensor blocked = blocked_weight(kernel, weight);
   std::unordered_map<int, memory> args{
-      {DNNL_ARG_SRC, memory(kernel.pd.src_desc(), cpu_engine(), source.data_ptr())},
-      {DNNL_ARG_WEIGHTS, memory(kernel.pd.weights_desc(), cpu_engine(), blocked.data_ptr())},
-      {DNNL_ARG_DST, memory(kernel.pd.dst_desc(), cpu_engine(), out.data_ptr())}};
+      {DNNL_ARG_SRC, memory(kernel.pd.src_desc(), onednn_cpu_engine(), source.data_ptr())},
+      {DNNL_ARG_WEIGHTS, memory(kernel.pd.weights_desc(), onednn_cpu_engine(), blocked.data_ptr())},
+      {DNNL_ARG_DST, memory(kernel.pd.dst_desc(), onednn_cpu_engine(), out.data_ptr())}};
   if (bias_plain.defined()) {
     args.emplace(DNNL_ARG_BIAS,
-                 memory(kernel.pd.bias_desc(), cpu_engine(), bias_plain.data_ptr()));
+                 memory(kernel.pd.bias_desc(), onednn_cpu_engine(), bias_plain.data_ptr()));
   }
   const size_t scratchpad_bytes = kernel.pd.scratchpad_desc().get_size();
   torch::Tensor scratchpad;
@@ -198,12 +174,12 @@ torch::Tensor direct_conv2d_relu(const torch::Tensor& x, const torch::Tensor& we
     scratchpad = torch::empty({static_cast<int64_t>(scratchpad_bytes)},
                               x.options().dtype(torch::kUInt8));
     args.emplace(DNNL_ARG_SCRATCHPAD,
-                 memory(kernel.pd.scratchpad_desc(), cpu_engine(), scratchpad.data_ptr()));
+                 memory(kernel.pd.scratchpad_desc(), onednn_cpu_engine(), scratchpad.data_ptr()));
   }
-  dnnl::stream stream(cpu_engine());
+  dnnl::stream stream(onednn_cpu_engine());
   kernel.primitive.execute(stream, args);
   stream.wait();
-  if (guard.isActive() && guard.needsOutputs()) guard.setOutputs(std::vector<c10::IValue>{out});
+  record.set_output(out);
   return out;
 }
 

@@ -3,7 +3,6 @@
 #include <vector>
 
 #include "model/conv2d.h"
-#include "model/direct_conv.h"
 #include "model/precision.h"
 
 namespace tistsl::model {
@@ -81,11 +80,10 @@ torch::Tensor disparity_features(nn::Conv2dImpl& convd1, const torch::Tensor& di
       disp.scalar_type() != torch::kFloat32) {
     return conv2d_relu(convd1, disp);
   }
-  const torch::Tensor fused = direct_conv2d_relu(disp, convd1.weight, convd1.bias,
-                                                 convd1.options.stride(), {3, 3}, {1, 1});
-  if (fused.defined()) return fused;
+  // Excluding autocast's dispatch keys also turns at::autocast::is_cpu_enabled() off, so
+  // conv2d_relu takes its float32 path.
   const c10::impl::ExcludeDispatchKeyGuard no_autocast(c10::autocast_dispatch_keyset);
-  return convd1.forward(disp).relu_();
+  return conv2d_relu(convd1, disp);
 }
 
 }  // namespace

@@ -13,6 +13,7 @@ add_library(tistsl_model
   geometry.cpp
   update.cpp
   temporal_fusion.cpp
+  fusion_kernels.cpp
   upsample.cpp
   tis_stereo.cpp
   loss.cpp

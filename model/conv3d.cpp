@@ -8,6 +8,7 @@
 
 #include "model/conv2d.h"
 #include "model/precision.h"
+#include "model/vector_clones.h"
 
 namespace tistsl::model {
 
@@ -28,15 +29,6 @@ torch::Tensor conv3d(const torch::Tensor& input, const torch::Tensor& weight,
 }
 
 namespace {
-
-// Multiversioned for the vector units this CPU has (AVX-512, AVX2 + FMA, baseline): the project
-// builds for baseline x86-64, whose SSE2 ran this loop at a third of the AVX2 rate.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define TISTSL_VECTOR_CLONES \
-  __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define TISTSL_VECTOR_CLONES
-#endif
 
 // out[y, x] += sum over (i, j, k) of tap[9i + 3j + k] padded[i, y + j, x + k], for y < h,
 // x < width, where padded holds three consecutive input planes with a zero border,

@@ -2,19 +2,11 @@
 
 #include <algorithm>
 
+#include "model/fusion_kernels.h"
+
 namespace tistsl::model {
 
 namespace nn = torch::nn;
-
-namespace {
-
-// {mean, max} over the pixels of one sample [1,C,H,W], as the rows of [2,C]. (One pass over x
-// for both, written without the vector units ATen dispatches to, took twice as long.)
-torch::Tensor mean_and_max(const torch::Tensor& x) {
-  return torch::stack({x.mean({0, 2, 3}), x.amax({0, 2, 3})});
-}
-
-}  // namespace
 
 ChannelAttentionImpl::ChannelAttentionImpl(int64_t channels, int64_t reduction) {
   const int64_t hidden = std::max<int64_t>(1, channels / reduction);
@@ -58,17 +50,30 @@ void TemporalFusionImpl::reset_to_identity() {
   conv_f->weight.index_put_({diagonal, diagonal, 0, 0}, 2.0);
 }
 
-torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& h, const torch::Tensor& h_other) {
+torch::Tensor TemporalFusionImpl::forward(const torch::Tensor& h, const torch::Tensor& h_other,
+                                          const torch::Tensor& other_pooled,
+                                          torch::Tensor* pooled) {
   if (torch::GradMode::is_enabled() || h.size(0) != 1) {
+    if (pooled != nullptr) *pooled = torch::Tensor();
     return conv_f->forward(cam->forward(torch::cat({h, h_other}, 1)));
   }
   // Pooling the concatenation pools each half; conv_f(x * g) = (W diag(g)) x.
-  const torch::Tensor pooled = torch::cat({mean_and_max(h), mean_and_max(h_other)}, 1);  // [2,2C]
-  const torch::Tensor gate = cam->gate(pooled).view({1, -1, 1, 1});
+  const torch::Tensor own = channel_statistics(h);
+  const torch::Tensor other = other_pooled.defined() ? other_pooled : channel_statistics(h_other);
+  const torch::ScalarType type = cam->fc1->weight.scalar_type();
+  const torch::Tensor gate =
+      cam->gate(torch::cat({own.to(type), other.to(type)}, 1)).view({1, -1, 1, 1});
   const torch::Tensor weight = conv_f->weight * gate.to(conv_f->weight.scalar_type());
+  torch::Tensor out = paired_conv1x1(h, h_other, weight, conv_f->bias, pooled);
+  if (out.defined()) return out;
+  // bf16 under autocast, or double: LibTorch's convolutions of the two halves.
   const std::vector<torch::Tensor> halves = weight.split(channels_, 1);
-  return torch::conv2d(h, halves[0].contiguous(h.suggest_memory_format()), conv_f->bias)
-      .add_(torch::conv2d(h_other, halves[1].contiguous(h_other.suggest_memory_format())));
+  out = torch::conv2d(h, halves[0].contiguous(h.suggest_memory_format()), conv_f->bias);
+  const torch::Tensor from_other =
+      torch::conv2d(h_other, halves[1].contiguous(h_other.suggest_memory_format()));
+  if (pooled == nullptr) return out.add_(from_other);
+  *pooled = add_and_pool(out, from_other);
+  return out;
 }
 
 }  // namespace tistsl::model

@@ -31,7 +31,13 @@ TORCH_MODULE(ChannelAttention);
 class TemporalFusionImpl : public torch::nn::Module {
  public:
   TemporalFusionImpl(int64_t channels, int64_t reduction);
-  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& h_other);
+  // At inference `other_pooled` may carry channel_statistics(h_other) (fusion_kernels.h),
+  // kept by the frame that made h_other while it was in cache: a neighbour's state is a frame old
+  // and comes from memory, which its pooling then waited on. Where `pooled` is given it receives
+  // the result's statistics for the next frame (undefined where gradients are on or the batch is
+  // larger than 1), from the pass that adds the two halves.
+  torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& h_other,
+                        const torch::Tensor& other_pooled = {}, torch::Tensor* pooled = nullptr);
 
   // Restores the identity initialisation described above.
   void reset_to_identity();

@@ -1,7 +1,9 @@
 #include "model/tis_stereo.h"
 
+#include <algorithm>
 #include <utility>
 
+#include "model/fusion_kernels.h"
 #include "model/conv2d.h"
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
@@ -163,11 +165,32 @@ void TisStereoImpl::encode_context(const torch::Tensor& image, FrameEncoding& en
   if (trace != nullptr) trace->context = std::move(raw);
 }
 
-void TisStereoImpl::fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other) {
+void TisStereoImpl::fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other,
+                         const std::vector<torch::Tensor>& other_pooled,
+                         std::vector<torch::Tensor>* pooled) {
+  if (pooled != nullptr) pooled->assign(net.size(), torch::Tensor());
   for (size_t k = 0; k < net.size(); ++k) {
-    net[k] = fusion[k]->as<TemporalFusion>()->forward(net[k], other[k]);
+    const torch::Tensor kept = k < other_pooled.size() ? other_pooled[k] : torch::Tensor();
+    net[k] = fusion[k]->as<TemporalFusion>()->forward(
+        net[k], other[k], kept, pooled != nullptr ? &(*pooled)[k] : nullptr);
   }
 }
+
+namespace {
+
+// The statistics a recorded state keeps for the next frame's fusion (TemporalState::pooled):
+// only where that fusion will take them, at inference for one sample.
+std::vector<torch::Tensor> statistics_to_keep(const std::vector<torch::Tensor>& net) {
+  std::vector<torch::Tensor> pooled;
+  if (torch::GradMode::is_enabled()) return pooled;
+  for (const torch::Tensor& state : net) {
+    if (state.size(0) != 1) return {};
+    pooled.push_back(channel_statistics(state));
+  }
+  return pooled;
+}
+
+}  // namespace
 
 FramePrediction TisStereoImpl::refine(const FrameEncoding& encoding, const TemporalState* previous,
                                       bool record_state, int64_t iters, Outputs outputs,
@@ -197,11 +220,26 @@ FramePrediction TisStereoImpl::refine_consuming(const FrameEncoding& encoding,
   for (int64_t itr = 0; itr < iters; ++itr) {
     // No gradient along the disparity chain; the lookups still carry gradients to the GEV.
     disp = disp.detach();
+    std::vector<torch::Tensor> pooled;  // net's statistics, for the next frame
     if (previous != nullptr) {
-      fuse(net, previous->hidden[itr]);
+      const std::vector<torch::Tensor> none;
+      const bool kept = static_cast<int64_t>(previous->pooled.size()) > itr;
+      fuse(net, previous->hidden[itr], kept ? previous->pooled[itr] : none,
+           record_state ? &pooled : nullptr);
       previous->hidden[itr].clear();
+      if (kept) previous->pooled[itr].clear();
+    } else if (record_state) {
+      pooled = statistics_to_keep(net);
     }
-    if (record_state) result.state.hidden.push_back(net);
+    if (record_state) {
+      result.state.hidden.push_back(net);
+      // One entry per iteration, empty where a level's statistics are missing: the next frame
+      // then pools the whole iteration's states itself.
+      const bool complete =
+          pooled.size() == net.size() &&
+          std::all_of(pooled.begin(), pooled.end(), [](const torch::Tensor& t) { return t.defined(); });
+      result.state.pooled.push_back(complete ? std::move(pooled) : std::vector<torch::Tensor>{});
+    }
     const torch::Tensor geo = encoding.geo->lookup(disp).contiguous(memory_format_);
     if (trace != nullptr && itr == 0) trace->geo_iter0 = geo;
     const bool upsampled = outputs == Outputs::kTraining || itr == iters - 1;

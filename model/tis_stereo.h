@@ -30,8 +30,11 @@ enum class Outputs { kInference, kTraining };
 // `disparity` is the frame's final disparity at 1/4 resolution, in 1/4 pixels, without gradient:
 // the next frame's warm start (TisOptions::warm_start). `output` is its final full-resolution
 // disparity after the temporal filter, without gradient: the next frame's filter reference.
+// `pooled[iteration][level]` is hidden's channel_statistics at inference, taken while the state
+// was in cache (TemporalFusion::forward); empty where gradients were on, and then pooled again.
 struct TemporalState {
   std::vector<std::vector<torch::Tensor>> hidden;
+  std::vector<std::vector<torch::Tensor>> pooled;
   torch::Tensor disparity;
   torch::Tensor output;
   bool empty() const { return hidden.empty(); }
@@ -156,7 +159,10 @@ class TisStereoImpl : public torch::nn::Module {
   torch::Tensor upsample_disp(const torch::Tensor& disp, const torch::Tensor& mask_features,
                               const torch::Tensor& stem_2x);
   void encode_context(const torch::Tensor& image, FrameEncoding& encoding, Trace* trace);
-  void fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other);
+  // net[k] <- fusion[k](net[k], other[k]); other_pooled: other's statistics, or empty; pooled, where
+  // given, receives net's after the fusion (empty where they are not kept).
+  void fuse(std::vector<torch::Tensor>& net, const std::vector<torch::Tensor>& other,
+            const std::vector<torch::Tensor>& other_pooled, std::vector<torch::Tensor>* pooled);
   // refine(), dropping each of `previous`'s hidden states (nullptr = none) once fused.
   FramePrediction refine_consuming(const FrameEncoding& encoding, TemporalState* previous,
                                    bool record_state, int64_t iters, Outputs outputs,

@@ -95,6 +95,7 @@ endfunction()
 
 tistsl_add_test_binary(tistsl_model_tests tistsl_model
   model/blocks_test.cpp
+  model/fusion_kernels_test.cpp
   model/conv2d_test.cpp
   model/parity_test.cpp
   model/modes_test.cpp

@@ -13,6 +13,7 @@
 
 #include "model/conv2d.h"
 #include "model/conv_transpose2d.h"
+#include "model/fusion_kernels.h"
 
 namespace tistsl::stages {
 
@@ -92,11 +93,13 @@ std::string shaped_key(const at::RecordFunction& fn) {
 }
 
 // aten's convolutions, the Winograd one and the direct one with its ReLU fused (model/conv2d.h),
-// which record themselves with aten::mkldnn_convolution's inputs: the Winograd one counts the
-// arithmetic of the direct convolution it replaces.
+// and the fusion's paired 1x1 products (model/fusion_kernels.h), which record themselves with
+// aten::mkldnn_convolution's inputs: the Winograd one counts the arithmetic of the direct
+// convolution it replaces.
 bool is_convolution(const std::string& name) {
   return name == "aten::convolution" || name == "aten::mkldnn_convolution" ||
-         name == model::kWinogradScope || name == model::kDirectReluScope;
+         name == model::kWinogradScope || name == model::kDirectReluScope ||
+         name == model::kPairedConv1x1Scope;
 }
 
 // The convolution entry points, which the convolution shapes already list.

@@ -8,6 +8,7 @@
 #include "model/conv3d.h"
 #include "model/conv_transpose2d.h"
 #include "model/cost_volume.h"
+#include "model/fusion_kernels.h"
 #include "model/geometry.h"
 #include "model/temporal_fusion.h"
 #include "model/tis_stereo.h"
@@ -298,6 +299,47 @@ TEST(TemporalFusion, FoldedInferenceMatchesTheConcatenation) {
   EXPECT_EQ(got.scalar_type(), reference.scalar_type());
   EXPECT_LT((got.to(torch::kFloat) - reference.to(torch::kFloat)).abs().max().item<double>(),
             0.02 * reference.to(torch::kFloat).abs().max().item<double>());
+}
+
+// The neighbour's statistics kept from its own frame give the fusion it computes by pooling the
+// neighbour again, and the statistics the fusion hands on are its result's, in both layouts and
+// in bf16 under autocast.
+TEST(TemporalFusion, KeptStatisticsGiveTheSameFusionAndHandOnTheResults) {
+  torch::manual_seed(14);
+  TemporalFusion fusion(24, 4);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& parameter : fusion->parameters()) parameter.normal_(0.0, 0.3);
+  }
+  torch::NoGradGuard no_grad;
+  const auto check = [&](const torch::Tensor& h, const torch::Tensor& other, double tolerance) {
+    const torch::Tensor pooled_again = fusion->forward(h, other);
+    torch::Tensor handed_on;
+    const torch::Tensor kept = fusion->forward(h, other, channel_statistics(other), &handed_on);
+    EXPECT_LT((kept.to(torch::kFloat) - pooled_again.to(torch::kFloat)).abs().max().item<double>(),
+              tolerance);
+    ASSERT_TRUE(handed_on.defined());
+    EXPECT_LT((handed_on - channel_statistics(kept)).abs().max().item<double>(), 1e-5);
+    EXPECT_GT((kept.to(torch::kFloat) - h.to(torch::kFloat)).abs().max().item<double>(), 1e-2);
+  };
+  for (const auto format : {torch::MemoryFormat::Contiguous, torch::MemoryFormat::ChannelsLast}) {
+    check((torch::randn({1, 24, 6, 10}) + 0.5).contiguous(format),
+          (torch::randn({1, 24, 6, 10}) - 0.5).contiguous(format), 1e-6);
+  }
+  const bool was_enabled = at::autocast::is_cpu_enabled();
+  const at::ScalarType was_type = at::autocast::get_autocast_cpu_dtype();
+  at::autocast::set_cpu_enabled(true);
+  at::autocast::set_autocast_cpu_dtype(torch::kBFloat16);
+  const auto channels_last = torch::MemoryFormat::ChannelsLast;
+  check(torch::randn({1, 24, 6, 10}).to(torch::kBFloat16).contiguous(channels_last),
+        torch::randn({1, 24, 6, 10}).to(torch::kBFloat16).contiguous(channels_last), 1e-6);
+  at::autocast::set_cpu_enabled(was_enabled);
+  at::autocast::set_autocast_cpu_dtype(was_type);
+  // With gradients on, the concatenation, and nothing to hand on.
+  torch::AutoGradMode gradients(true);
+  torch::Tensor handed_on = torch::ones({1});
+  fusion->forward(torch::randn({1, 24, 6, 10}), torch::randn({1, 24, 6, 10}), {}, &handed_on);
+  EXPECT_FALSE(handed_on.defined());
 }
 
 // The folded fusion in float64 (the data-parallel equivalence tests run the model so).

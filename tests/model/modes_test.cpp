@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "model/fusion_kernels.h"
 #include "model/tis_stereo.h"
 
 namespace tistsl::model {
@@ -129,6 +130,37 @@ TEST_F(Modes, AConsumedStateIsFreedAsItIsFusedAndGivesTheSameFrames) {
     by_pointer = std::move(a.state);
     consumed = std::move(b.state);
   }
+}
+
+// At inference a recorded state keeps each iteration's statistics of its states for the next
+// frame's fusion (TemporalState::pooled); dropping them makes that frame pool the states again,
+// with the same result.
+TEST_F(Modes, KeptStatisticsGiveTheFramesOfPoolingTheStatesAgain) {
+  TemporalState kept, dropped;
+  for (int64_t t = 0; t < left_.size(0); ++t) {
+    FramePrediction a = network_->forward_frame(left_[t], right_[t], std::move(kept), kIters);
+    dropped.pooled.clear();
+    FramePrediction b = network_->forward_frame(left_[t], right_[t], std::move(dropped), kIters);
+    EXPECT_LE(max_diff(a.prediction.final(), b.prediction.final()), 1e-5) << "frame " << t;
+    ASSERT_EQ(a.state.pooled.size(), static_cast<size_t>(kIters));
+    for (int64_t i = 0; i < kIters; ++i) {
+      ASSERT_EQ(a.state.pooled[i].size(), a.state.hidden[i].size());
+      for (size_t k = 0; k < a.state.hidden[i].size(); ++k) {
+        EXPECT_LT(max_diff(a.state.pooled[i][k], channel_statistics(a.state.hidden[i][k])), 1e-6)
+            << "frame " << t << " iteration " << i << " level " << k;
+      }
+    }
+    kept = std::move(a.state);
+    dropped = std::move(b.state);
+  }
+}
+
+// Training keeps no statistics: with gradients on, the fusion takes the concatenation.
+TEST_F(Modes, AStateRecordedWithGradientsKeepsNoStatistics) {
+  torch::AutoGradMode gradients(true);
+  FramePrediction frame = network_->forward_frame(left_[0], right_[0], nullptr, kIters);
+  ASSERT_EQ(frame.state.pooled.size(), static_cast<size_t>(kIters));
+  for (const auto& iteration : frame.state.pooled) EXPECT_TRUE(iteration.empty());
 }
 
 TEST_F(Modes, TrainingOutputsHoldInitialAndEveryIteration) {

@@ -25,8 +25,14 @@ inline float widen(uint16_t v) {
   std::memcpy(&out, &bits, sizeof out);
   return out;
 }
-inline float narrow(float v, float*) { return v; }
-inline uint16_t narrow(float v, uint16_t*) {
+template <typename T>
+T narrow(float v);
+template <>
+inline float narrow<float>(float v) {
+  return v;
+}
+template <>
+inline uint16_t narrow<uint16_t>(float v) {
   uint32_t bits;
   std::memcpy(&bits, &v, sizeof bits);
   return static_cast<uint16_t>((bits + (((bits >> 16) & 1u) + 0x7fffu)) >> 16);
@@ -54,7 +60,7 @@ TISTSL_VECTOR_CLONES void pool_rows(T* __restrict x, Addend<T> add, int64_t rows
     T* __restrict row = x + r * channels;
     if (bias != nullptr) {
       for (int64_t c = 0; c < channels; ++c) {
-        const T v = narrow(widen(row[c]) + bias[c], static_cast<T*>(nullptr));
+        const T v = narrow<T>(widen(row[c]) + bias[c]);
         row[c] = v;
         const float f = widen(v);
         sum[c] += f;
@@ -63,7 +69,7 @@ TISTSL_VECTOR_CLONES void pool_rows(T* __restrict x, Addend<T> add, int64_t rows
     } else if (addend != nullptr) {
       const T* __restrict other = addend + r * channels;
       for (int64_t c = 0; c < channels; ++c) {
-        const T v = narrow(widen(row[c]) + widen(other[c]), static_cast<T*>(nullptr));
+        const T v = narrow<T>(widen(row[c]) + widen(other[c]));
         row[c] = v;
         const float f = widen(v);
         sum[c] += f;
@@ -98,10 +104,10 @@ TISTSL_VECTOR_CLONES void pool_plane(T* __restrict x, const T* __restrict addend
       for (int64_t j = 0; j < kLanes; ++j) {
         T v = x[i + j];
         if (addend != nullptr) {
-          v = narrow(widen(v) + widen(addend[i + j]), static_cast<T*>(nullptr));
+          v = narrow<T>(widen(v) + widen(addend[i + j]));
           x[i + j] = v;
         } else if (bias != 0.0f) {
-          v = narrow(widen(v) + bias, static_cast<T*>(nullptr));
+          v = narrow<T>(widen(v) + bias);
           x[i + j] = v;
         }
         const float f = widen(v);
@@ -119,10 +125,10 @@ TISTSL_VECTOR_CLONES void pool_plane(T* __restrict x, const T* __restrict addend
   for (; i < count; ++i) {
     T v = x[i];
     if (addend != nullptr) {
-      v = narrow(widen(v) + widen(addend[i]), static_cast<T*>(nullptr));
+      v = narrow<T>(widen(v) + widen(addend[i]));
       x[i] = v;
     } else if (bias != 0.0f) {
-      v = narrow(widen(v) + bias, static_cast<T*>(nullptr));
+      v = narrow<T>(widen(v) + bias);
       x[i] = v;
     }
     const float f = widen(v);
